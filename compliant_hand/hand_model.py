@@ -1,0 +1,453 @@
+"""HandModel: the one place Pinocchio lives.
+
+A :class:`HandModel` wraps a fixed-base ``pinocchio.Model`` of a hand whose joints are all
+one-DoF (revolute or prismatic, ``nq == nv``). :meth:`HandModel.update` runs the dynamics
+algorithms for one state; afterwards :meth:`mass_matrix`, :meth:`gravity`,
+:meth:`nonlinear_effects`, :meth:`coriolis` and :meth:`fingertip_positions` are cheap
+reads (the last three are computed on first use and cached until the next update).
+
+Joint order is Pinocchio's order (the URDF's depth-first order); every other module
+(controllers, MuJoCo plant, TeachNet) maps to it by joint name.
+
+Example:
+    >>> hand = HandModel.shadow_hand()
+    >>> hand.update(hand.neutral(), np.zeros(hand.nv))
+    >>> M = hand.mass_matrix()        # (nv, nv) [kg m^2]
+    >>> g = hand.gravity()            # (nv,) [N m]
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from compliant_hand import assets
+from compliant_hand.exceptions import InvalidStateError, ModelLoadError, UnknownNameError
+
+STANDARD_GRAVITY = 9.81  # [m/s^2]
+
+
+def check_vector(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
+    """Return ``value`` as a finite float64 vector of length ``size`` or raise ``InvalidStateError``.
+
+    Args:
+        value: array-like to validate.
+        size: expected length.
+        name: name used in the error message (e.g. ``"q"``).
+
+    Returns:
+        A new float64 array of shape ``(size,)``.
+    """
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidStateError(f"{name} must be a numeric array of size {size}: {exc}") from None
+    if arr.shape != (size,):
+        raise InvalidStateError(f"{name} must have shape ({size},), got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        bad = np.flatnonzero(~np.isfinite(arr)).tolist()
+        raise InvalidStateError(f"{name} has non-finite entries at indices {bad} (expected size {size})")
+    return arr
+
+
+def balance_urdf_inertias(urdf_text: str, source: str = "<string>") -> tuple[str, list[str]]:
+    """Make every link inertia satisfy the triangle inequality, as MuJoCo's ``balanceinertia`` does.
+
+    A physical rotational inertia has principal moments with ``A + B >= C`` for every
+    permutation. MuJoCo rejects a link that violates it, or (with
+    ``balanceinertia="true"``) replaces its three principal moments by their mean. This
+    applies the same rule to the URDF text, so Pinocchio and MuJoCo use the same inertias.
+
+    Args:
+        urdf_text: URDF XML.
+        source: file name for error messages.
+
+    Returns:
+        The (possibly) modified URDF text and the names of the links that were changed.
+    """
+    try:
+        root = ET.fromstring(urdf_text)
+    except ET.ParseError as exc:
+        raise ModelLoadError(f"{source}: malformed URDF XML: {exc}") from None
+    changed = []
+    for link in root.iter("link"):
+        inertia = link.find("inertial/inertia")
+        if inertia is None:
+            continue
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        v = {k: float(inertia.get(k, "0")) for k in keys}
+        matrix = np.array(
+            [[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]]
+        )
+        moments = np.sort(np.linalg.eigvalsh(matrix))
+        if moments[0] + moments[1] >= moments[2]:
+            continue
+        mean = float(np.trace(matrix) / 3.0)
+        for k in keys:
+            inertia.set(k, repr(mean) if k in ("ixx", "iyy", "izz") else "0.0")
+        changed.append(link.get("name", "?"))
+    if not changed:
+        return urdf_text, []
+    return ET.tostring(root, encoding="unicode"), changed
+
+
+def _read_description(path: Path, kind: str) -> str:
+    if not path.is_file():
+        raise ModelLoadError(f"{kind} file not found: {path}")
+    text = path.read_text()
+    try:
+        ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ModelLoadError(f"{path}: malformed {kind} XML: {exc}") from None
+    return text
+
+
+class HandModel:
+    """Dynamics of a fixed-base hand through Pinocchio.
+
+    Args:
+        model: a Pinocchio model with ``nq == nv`` (one-DoF joints only). It is copied
+            unless ``copy_model=False`` (then the caller must not change it afterwards).
+        tip_frames: names of the fingertip frames, in the order
+            :meth:`fingertip_positions` returns them. ``None`` takes every frame whose name
+            ends in ``"tip"``, in model order.
+        source: where the model came from (a file path, or ``"pinocchio.Model"``), used by
+            the MuJoCo plant to load the same description.
+        name: display name.
+
+    Attributes:
+        model: the wrapped ``pinocchio.Model``.
+        data: its ``pinocchio.Data`` (results of the last :meth:`update`).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        tip_frames: Sequence[str] | None = None,
+        source: str | Path = "pinocchio.Model",
+        name: str | None = None,
+        copy_model: bool = True,
+    ):
+        if not isinstance(model, pin.Model):
+            raise ModelLoadError(f"HandModel needs a pinocchio.Model, got {type(model).__name__}")
+        if model.nq != model.nv:
+            raise ModelLoadError(
+                f"HandModel supports one-DoF joints only (nq == nv); model {model.name!r} has "
+                f"nq={model.nq}, nv={model.nv} (free-flyer or continuous joints?)"
+            )
+        if model.nv == 0:
+            raise ModelLoadError(f"model {model.name!r} has no joints")
+        self.model = pin.Model(model) if copy_model else model
+        self.data = self.model.createData()
+        self.source = str(source)
+        self.name = name or self.model.name
+        self.joint_names: tuple[str, ...] = tuple(self.model.names[i] for i in range(1, self.model.njoints))
+        self._joint_index = {n: i for i, n in enumerate(self.joint_names)}
+        frame_names = [f.name for f in self.model.frames]
+        if tip_frames is None:
+            tip_frames = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY and f.name.endswith("tip")]
+        for tip in tip_frames:
+            if not self.model.existFrame(tip):
+                raise UnknownNameError("fingertip frame", tip, frame_names)
+        self.tip_frames: tuple[str, ...] = tuple(tip_frames)
+        self._tip_ids = [self.model.getFrameId(t) for t in self.tip_frames]
+        nv = self.model.nv
+        self._q = np.zeros(nv)
+        self._v = np.zeros(nv)
+        self._q.setflags(write=False)
+        self._v.setflags(write=False)
+        self._lower_tri = np.tril_indices(nv, -1)
+        # Description facts the MuJoCo plant reads (set by the loaders; users may edit them):
+        self.collision_exclude: list[tuple[str, str]] = []  # link pairs never in contact
+        self.coupled_pairs: list[tuple[str, str, str]] = []  # (J1, J2, tendon name) of J0 couplings
+        self.balanced_links: list[str] = []  # links whose inertia was balanced on load
+        self._updated = False
+        self._have_nle = self._have_coriolis = self._have_fk = False
+
+    # ------------------------------------------------------------------ loaders
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        *,
+        armature: float | npt.ArrayLike | None = None,
+        tip_frames: Sequence[str] | None = None,
+        gravity: npt.ArrayLike | None = None,
+        balance_inertia: bool = False,
+        name: str | None = None,
+    ) -> HandModel:
+        """Build from a URDF file.
+
+        Args:
+            path: URDF file.
+            armature: rotor inertia added to each joint [kg m^2] (scalar or (nv,)); URDF
+                cannot store it. MuJoCo adds the same armature to its M(q).
+            tip_frames: fingertip frame names (default: frames ending in ``"tip"``).
+            gravity: gravity vector in the base frame [m/s^2] (default (0, 0, -9.81)).
+            balance_inertia: apply :func:`balance_urdf_inertias` first (warns when a link
+                changes), for descriptions MuJoCo would otherwise reject.
+            name: display name.
+        """
+        path = Path(path)
+        text = _read_description(path, "URDF")
+        if balance_inertia:
+            text, changed = balance_urdf_inertias(text, str(path))
+            if changed:
+                warnings.warn(
+                    f"{path.name}: inertias of {len(changed)} links violate the triangle inequality and "
+                    f"were replaced by their mean principal moment, as MuJoCo's balanceinertia does: "
+                    f"{', '.join(changed)}",
+                    stacklevel=2,
+                )
+        try:
+            model = pin.buildModelFromXML(text)
+        except (RuntimeError, ValueError) as exc:
+            raise ModelLoadError(f"{path}: Pinocchio could not parse the URDF: {exc}") from None
+        hand = cls(model, tip_frames=tip_frames, source=path, name=name, copy_model=False)
+        if balance_inertia:
+            hand.balanced_links = changed
+        if armature is not None:
+            hand.set_armature(armature)
+        if gravity is not None:
+            hand.set_gravity(gravity)
+        return hand
+
+    @classmethod
+    def from_mjcf(cls, path: str | Path, *, tip_frames: Sequence[str] | None = None) -> HandModel:
+        """Build from an MJCF file through Pinocchio's MJCF parser (armature is read from the file)."""
+        path = Path(path)
+        _read_description(path, "MJCF")
+        try:
+            model = pin.buildModelFromMJCF(str(path))
+        except (RuntimeError, ValueError) as exc:
+            raise ModelLoadError(f"{path}: Pinocchio could not parse the MJCF: {exc}") from None
+        return cls(model, tip_frames=tip_frames, source=path, copy_model=False)
+
+    @classmethod
+    def from_pinocchio(cls, model: pin.Model, *, tip_frames: Sequence[str] | None = None, **kw) -> HandModel:
+        """Wrap a Pinocchio model you already have (it is copied)."""
+        return cls(model, tip_frames=tip_frames, **kw)
+
+    @classmethod
+    def shadow_hand(cls, *, gravity: npt.ArrayLike | None = None) -> HandModel:
+        """The project's right Shadow Hand E (24 DoF), with the armature of ``shadow_hand_params.json``."""
+        params = json.loads(assets.shadow_hand_params().read_text())
+        hand = cls.from_urdf(
+            assets.shadow_hand_urdf(),
+            armature=float(params["armature"]),
+            tip_frames=[f["name"] for f in params["tip_frames"]],
+            gravity=gravity,
+            name="shadow_hand_right",
+        )
+        hand.collision_exclude = [(a, b) for a, b in params["collision_exclude"]]
+        hand.coupled_pairs = [(f"rh_{f}J1", f"rh_{f}J2", f"rh_{f}J0") for f in ("FF", "MF", "RF", "LF")]
+        return hand
+
+    @classmethod
+    def allegro_hand(cls, side: str = "right", *, gravity: npt.ArrayLike | None = None) -> HandModel:
+        """example-robot-data's Allegro hand (16 DoF), inertias balanced as MuJoCo requires."""
+        return cls.from_urdf(
+            assets.allegro_hand_urdf(side),
+            balance_inertia=True,
+            gravity=gravity,
+            name=f"allegro_hand_{side}",
+        )
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def nq(self) -> int:
+        """Number of configuration variables."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Number of joints (velocity variables)."""
+        return self.model.nv
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits (nv,) [rad]."""
+        return self.model.lowerPositionLimit.copy()
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper joint limits (nv,) [rad]."""
+        return self.model.upperPositionLimit.copy()
+
+    @property
+    def effort_limit(self) -> np.ndarray:
+        """Joint torque limits (nv,) [N m]."""
+        return self.model.effortLimit.copy()
+
+    @property
+    def velocity_limit(self) -> np.ndarray:
+        """Joint velocity limits (nv,) [rad/s]."""
+        return self.model.velocityLimit.copy()
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Viscous joint damping from the description (nv,) [N m s/rad]."""
+        return self.model.damping.copy()
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Rotor inertia added to M(q)'s diagonal (nv,) [kg m^2]."""
+        return self.model.armature.copy()
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravity in the base frame (3,) [m/s^2]."""
+        return self.model.gravity.linear.copy()
+
+    @property
+    def q(self) -> np.ndarray:
+        """Configuration of the last update (read-only view) [rad]."""
+        return self._q
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocity of the last update (read-only view) [rad/s]."""
+        return self._v
+
+    def joint_index(self, name: str) -> int:
+        """Index of a joint in Pinocchio order."""
+        try:
+            return self._joint_index[name]
+        except KeyError:
+            raise UnknownNameError("joint", name, self.joint_names) from None
+
+    def neutral(self) -> np.ndarray:
+        """A configuration inside the limits: 0 clipped to [lower, upper] (nv,) [rad]."""
+        return np.clip(np.zeros(self.nv), self.model.lowerPositionLimit, self.model.upperPositionLimit)
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """Uniform random configuration within the joint limits (nv,) [rad]."""
+        return rng.uniform(self.model.lowerPositionLimit, self.model.upperPositionLimit)
+
+    def set_armature(self, armature: float | npt.ArrayLike) -> None:
+        """Set the rotor inertia of every joint [kg m^2] (scalar or (nv,))."""
+        arm = np.broadcast_to(np.asarray(armature, dtype=float), (self.nv,)).copy()
+        if not np.isfinite(arm).all() or (arm < 0).any():
+            raise InvalidStateError(f"armature must be finite and >= 0, got {arm}")
+        self.model.armature = arm
+        self._updated = False
+
+    def set_gravity(self, gravity: npt.ArrayLike) -> None:
+        """Set gravity in the base frame (3,) [m/s^2] (the hand's mounting orientation)."""
+        g = check_vector(gravity, 3, "gravity")
+        self.model.gravity = pin.Motion(g, np.zeros(3))
+        self._updated = False
+
+    # ------------------------------------------------------------------ algorithms
+    def update(self, q: npt.ArrayLike, v: npt.ArrayLike | None = None) -> HandModel:
+        """Run the dynamics for one state; return ``self``.
+
+        Computes M(q) (CRBA) and g(q) now; C(q, v), nonlinear effects and forward
+        kinematics on first request.
+
+        Args:
+            q: joint positions (nv,) [rad].
+            v: joint velocities (nv,) [rad/s]; default zero.
+
+        Raises:
+            InvalidStateError: wrong size or non-finite entries.
+        """
+        nv = self.model.nv
+        q = check_vector(q, nv, "q")
+        v = np.zeros(nv) if v is None else check_vector(v, nv, "v")
+        q.setflags(write=False)
+        v.setflags(write=False)
+        self._q, self._v = q, v
+        pin.crba(self.model, self.data, q)
+        pin.computeGeneralizedGravity(self.model, self.data, q)
+        self._updated = True
+        self._have_nle = self._have_coriolis = self._have_fk = False
+        return self
+
+    def _require_update(self) -> None:
+        if not self._updated:
+            raise InvalidStateError("HandModel.update(q, v) must be called first (or again after a model change)")
+
+    def mass_matrix(self, copy: bool = True) -> np.ndarray:
+        """Joint-space inertia M(q) including armature (nv, nv) [kg m^2].
+
+        Args:
+            copy: return a copy (default). ``False`` returns Pinocchio's buffer, which the
+                next :meth:`update` overwrites.
+        """
+        self._require_update()
+        M = self.data.M
+        M[self._lower_tri] = M.T[self._lower_tri]  # CRBA fills the upper triangle only
+        return M.copy() if copy else M
+
+    def gravity(self, copy: bool = True) -> np.ndarray:
+        """Generalized gravity g(q) (nv,) [N m]: the torque that holds the hand still."""
+        self._require_update()
+        return self.data.g.copy() if copy else self.data.g
+
+    def nonlinear_effects(self, copy: bool = True) -> np.ndarray:
+        """C(q, v) v + g(q) (nv,) [N m]; MuJoCo's ``qfrc_bias``."""
+        self._require_update()
+        if not self._have_nle:
+            pin.nonLinearEffects(self.model, self.data, self._q, self._v)
+            self._have_nle = True
+        return self.data.nle.copy() if copy else self.data.nle
+
+    def coriolis(self, copy: bool = True) -> np.ndarray:
+        """Coriolis matrix C(q, v) with Ṁ − 2C skew-symmetric (nv, nv) [N m s/rad]."""
+        self._require_update()
+        if not self._have_coriolis:
+            pin.computeCoriolisMatrix(self.model, self.data, self._q, self._v)
+            self._have_coriolis = True
+        return self.data.C.copy() if copy else self.data.C
+
+    def _forward_kinematics(self) -> None:
+        self._require_update()
+        if not self._have_fk:
+            pin.framesForwardKinematics(self.model, self.data, self._q)
+            self._have_fk = True
+
+    def fingertip_positions(self) -> np.ndarray:
+        """Fingertip frame origins in the base frame, in ``tip_frames`` order (n_tips, 3) [m]."""
+        self._forward_kinematics()
+        return np.array([self.data.oMf[i].translation for i in self._tip_ids]).reshape(-1, 3)
+
+    def frame_placement(self, name: str) -> pin.SE3:
+        """Placement of any frame in the base frame at the last update (a copy)."""
+        if not self.model.existFrame(name):
+            raise UnknownNameError("frame", name, [f.name for f in self.model.frames])
+        self._forward_kinematics()
+        return pin.SE3(self.data.oMf[self.model.getFrameId(name)])
+
+    def potential_energy(self) -> float:
+        """Gravitational potential energy at the last update [J] (zero at the base origin)."""
+        self._require_update()
+        return float(pin.computePotentialEnergy(self.model, self.data, self._q))
+
+    def __repr__(self) -> str:
+        return f"HandModel({self.name!r}, nv={self.nv}, tips={list(self.tip_frames)})"
+
+    def describe(self) -> str:
+        """A table of the joints: index, name, limits [rad], effort [N m], velocity [rad/s]."""
+        lines = [
+            f"{self.name}: {self.nv} DoF, {len(self.tip_frames)} fingertips ({', '.join(self.tip_frames)})",
+            f"source: {self.source}",
+            f"gravity (base frame): {np.array2string(self.gravity_vector, precision=3)} m/s^2",
+            f"{'#':>3}  {'joint':<14} {'lower':>8} {'upper':>8} {'effort':>7} {'vel':>6} {'damp':>6} {'armature':>9}",
+        ]
+        m = self.model
+        for i, n in enumerate(self.joint_names):
+            lines.append(
+                f"{i:>3}  {n:<14} {m.lowerPositionLimit[i]:>8.4f} {m.upperPositionLimit[i]:>8.4f} "
+                f"{m.effortLimit[i]:>7.3g} {m.velocityLimit[i]:>6.3g} {m.damping[i]:>6.3g} {m.armature[i]:>9.2e}"
+            )
+        return "\n".join(lines)
+

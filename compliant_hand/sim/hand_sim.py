@@ -1,0 +1,230 @@
+"""HandSim: torques in, next state out. The only place MuJoCo stepping lives."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from compliant_hand.exceptions import InvalidStateError, ModelLoadError
+from compliant_hand.hand_model import HandModel, check_vector
+from compliant_hand.sim.joint_map import JointMap
+from compliant_hand.sim.scene import DEFAULT_TIMESTEP, build_hand_spec
+
+
+class HandState(NamedTuple):
+    """Hand joint state in Pinocchio order.
+
+    Attributes:
+        q: joint positions (nv,) [rad].
+        v: joint velocities (nv,) [rad/s].
+        t: simulation time [s].
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    t: float
+
+
+class Contact(NamedTuple):
+    """One active contact, as MuJoCo resolved it.
+
+    Attributes:
+        body1, body2: names of the two bodies.
+        geom1, geom2: names (or ``"geom<id>"``) of the two geoms.
+        position: contact point in the world frame (3,) [m].
+        normal: unit contact normal in the world frame, from geom1 to geom2 (3,).
+        force: contact force on geom2 from geom1 in the world frame (3,) [N]
+            (normal component ``force @ normal`` ≥ 0).
+        normal_force: magnitude of the normal component [N].
+    """
+
+    body1: str
+    body2: str
+    geom1: str
+    geom2: str
+    position: np.ndarray
+    normal: np.ndarray
+    force: np.ndarray
+    normal_force: float
+
+
+class HandSim:
+    """A MuJoCo plant of a :class:`HandModel`, indexed in Pinocchio order.
+
+    Args:
+        hand: the Pinocchio-side hand (joint order, limits, armature, tip frames).
+        mj_model: a compiled model holding the hand (and possibly task objects). ``None``
+            builds the bare hand with :func:`build_hand_spec`.
+        coupling: passed to :func:`build_hand_spec` when ``mj_model`` is ``None``.
+        timestep: passed to :func:`build_hand_spec` when ``mj_model`` is ``None`` [s].
+        prefix: name prefix of the hand's joints/bodies/actuators inside ``mj_model``.
+    """
+
+    def __init__(
+        self,
+        hand: HandModel,
+        mj_model: mujoco.MjModel | None = None,
+        *,
+        coupling: str = "none",
+        timestep: float = DEFAULT_TIMESTEP,
+        prefix: str = "",
+    ):
+        self.hand = hand
+        if mj_model is None:
+            mj_model = build_hand_spec(hand, coupling=coupling, timestep=timestep).compile()
+        self.model = mj_model
+        self.data = mujoco.MjData(mj_model)
+        self.joint_map = JointMap(hand.joint_names, mj_model, prefix)
+        self._tip_bodies = []
+        for tip in hand.tip_frames:
+            body_id = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, prefix + tip)
+            if body_id < 0:
+                raise ModelLoadError(f"MuJoCo model has no body for fingertip frame {prefix + tip!r}")
+            self._tip_bodies.append(body_id)
+        self._actuator_ids = np.array(
+            [i for i in range(mj_model.nu) if mj_model.actuator(i).name.startswith(prefix + "motor_")], dtype=int
+        )
+        if self._actuator_ids.size == 0:
+            raise ModelLoadError("MuJoCo model has no hand actuators (named 'motor_*')")
+        self.transmission = self._read_transmission()  # (nv, nu): joint torque = B @ ctrl
+        self._ctrl_from_tau = np.linalg.pinv(self.transmission)  # (nu, nv)
+        self.coupling = "none" if np.allclose(np.abs(self.transmission).sum(axis=0), 1.0) else "j0"
+        self._qpos0 = self.data.qpos.copy()
+        self.reset()
+
+    def _read_transmission(self) -> np.ndarray:
+        mujoco.mj_forward(self.model, self.data)
+        moment = np.zeros((self.model.nu, self.model.nv))
+        mujoco.mju_sparse2dense(
+            moment,
+            self.data.actuator_moment.reshape(-1),
+            self.data.moment_rownnz,
+            self.data.moment_rowadr,
+            self.data.moment_colind,
+        )
+        return moment[np.ix_(self._actuator_ids, self.joint_map.dof_index)].T.copy()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def nv(self) -> int:
+        """Number of hand joints."""
+        return self.joint_map.nv
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        """Simulation step [s]."""
+        return float(self.model.opt.timestep)
+
+    def reset(self, q: npt.ArrayLike | None = None, v: npt.ArrayLike | None = None) -> HandState:
+        """Reset the whole simulation (objects included) and set the hand state."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self._qpos0
+        if q is not None:
+            self.data.qpos[self.joint_map.qpos_index] = check_vector(q, self.nv, "q")
+        if v is not None:
+            self.data.qvel[self.joint_map.dof_index] = check_vector(v, self.nv, "v")
+        mujoco.mj_forward(self.model, self.data)
+        return self.state()
+
+    def state(self) -> HandState:
+        """Current hand state (copies) in Pinocchio order."""
+        jm = self.joint_map
+        return HandState(self.data.qpos[jm.qpos_index].copy(), self.data.qvel[jm.dof_index].copy(), self.time)
+
+    # ------------------------------------------------------------------ actuation
+    def ctrl_from_torque(self, tau: np.ndarray) -> np.ndarray:
+        """Actuator commands (nu,) for desired joint torques (nv,): least squares through B.
+
+        Uncoupled: ctrl = τ. Coupled J0: the tendon command is (τ_J1 + τ_J2)/2, the
+        closest torque the shared motor can apply to both joints.
+        """
+        return self._ctrl_from_tau @ tau
+
+    def step(self, tau: npt.ArrayLike | None = None, nstep: int = 1) -> HandState:
+        """Apply joint torques (nv,) [N m] (held for ``nstep`` steps) and advance.
+
+        Raises:
+            InvalidStateError: a torque is non-finite or exceeds the actuator range
+                (saturation belongs to the controller's safety layer, never silent here).
+        """
+        if tau is not None:
+            tau = check_vector(tau, self.nv, "tau")
+            ctrl = self.ctrl_from_torque(tau)
+            lo = self.model.actuator_ctrlrange[self._actuator_ids, 0]
+            hi = self.model.actuator_ctrlrange[self._actuator_ids, 1]
+            over = (ctrl < lo - 1e-12) | (ctrl > hi + 1e-12)
+            if over.any():
+                names = [self.model.actuator(int(i)).name for i in self._actuator_ids[over]]
+                raise InvalidStateError(f"actuator commands outside ctrlrange for {names}: saturate first")
+            self.data.ctrl[self._actuator_ids] = ctrl
+        for _ in range(nstep):
+            mujoco.mj_step(self.model, self.data)
+        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+            raise InvalidStateError(f"simulation diverged at t={self.time:.4f} s (non-finite state)")
+        return self.state()
+
+    def applied_joint_torque(self) -> np.ndarray:
+        """Torque the actuators currently apply at each hand joint (nv,) [N m]."""
+        return self.data.qfrc_actuator[self.joint_map.dof_index].copy()
+
+    # ------------------------------------------------------------------ dynamics reads (for tests)
+    def mass_matrix(self) -> np.ndarray:
+        """MuJoCo's dense M(q) at the current state, hand block in Pinocchio order (nv, nv)."""
+        mujoco.mj_forward(self.model, self.data)
+        dense = np.zeros((self.model.nv, self.model.nv))
+        mujoco.mj_fullM(self.model, self.data, dense)
+        return self.joint_map.matrix_from_mujoco(dense)
+
+    def bias_force(self) -> np.ndarray:
+        """MuJoCo's ``qfrc_bias`` = C(q, v) v + g(q) at the current state, Pinocchio order (nv,)."""
+        mujoco.mj_forward(self.model, self.data)
+        return self.joint_map.v_from_mujoco(self.data.qfrc_bias).copy()
+
+    def set_state(self, q: npt.ArrayLike, v: npt.ArrayLike | None = None) -> None:
+        """Set the hand joints without resetting the rest, then run ``mj_forward``."""
+        self.data.qpos[self.joint_map.qpos_index] = check_vector(q, self.nv, "q")
+        self.data.qvel[self.joint_map.dof_index] = 0.0 if v is None else check_vector(v, self.nv, "v")
+        mujoco.mj_forward(self.model, self.data)
+
+    def fingertip_positions(self) -> np.ndarray:
+        """Fingertip body positions in the world frame, in ``hand.tip_frames`` order (n_tips, 3) [m]."""
+        return self.data.xpos[self._tip_bodies].copy()
+
+    # ------------------------------------------------------------------ contacts
+    def _geom_name(self, geom_id: int) -> str:
+        return self.model.geom(geom_id).name or f"geom{geom_id}"
+
+    def contacts(self) -> list[Contact]:
+        """All active contacts with their world-frame positions and forces."""
+        out = []
+        wrench = np.zeros(6)
+        for i in range(self.data.ncon):
+            con = self.data.contact[i]
+            if con.efc_address < 0:  # excluded or beyond margin: no force
+                continue
+            mujoco.mj_contactForce(self.model, self.data, i, wrench)
+            frame = con.frame.reshape(3, 3)  # rows: normal, tangent1, tangent2 (world frame)
+            force = frame.T @ wrench[:3]
+            b1 = self.model.body(self.model.geom_bodyid[con.geom1]).name
+            b2 = self.model.body(self.model.geom_bodyid[con.geom2]).name
+            out.append(
+                Contact(
+                    b1,
+                    b2,
+                    self._geom_name(con.geom1),
+                    self._geom_name(con.geom2),
+                    con.pos.copy(),
+                    frame[0].copy(),
+                    force,
+                    float(wrench[0]),
+                )
+            )
+        return out
