@@ -63,7 +63,9 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(20240531)
 
 
-def _random_states(hand: HandModel, n: int, seed: int, vmax: float = 3.0) -> list[tuple[np.ndarray, np.ndarray]]:
+def _random_states(
+    hand: HandModel, n: int, seed: int, vmax: float = 3.0
+) -> list[tuple[np.ndarray, np.ndarray]]:
     gen = np.random.default_rng(seed)
     return [(hand.random_configuration(gen), gen.uniform(-vmax, vmax, hand.nv)) for _ in range(n)]
 

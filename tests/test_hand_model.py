@@ -45,7 +45,9 @@ def test_gravity_is_gradient_of_potential_energy(hand, random_states):
         for i in range(hand.nv):
             dq = np.zeros(hand.nv)
             dq[i] = h
-            fd[i] = (hand.update(q + dq).potential_energy() - hand.update(q - dq).potential_energy()) / (2 * h)
+            fd[i] = (hand.update(q + dq).potential_energy() - hand.update(q - dq).potential_energy()) / (
+                2 * h
+            )
         np.testing.assert_allclose(g, fd, atol=1e-8, rtol=1e-6)
 
 
@@ -120,7 +122,9 @@ def test_allegro_loader_warns_about_balanced_inertias(allegro):
     assert hand.nv == 16
     assert len(hand.tip_frames) == 4
     assert hand.balanced_links
-    assert any("balanceinertia" in w and all(n in w for n in hand.balanced_links) for w in allegro.load_warnings)
+    assert any(
+        "balanceinertia" in w and all(n in w for n in hand.balanced_links) for w in allegro.load_warnings
+    )
 
 
 def test_balanced_inertias_satisfy_triangle_inequality(allegro):
@@ -155,7 +159,9 @@ def test_from_mjcf_equals_from_urdf_plus_armature(pendulum, random_states):
         np.testing.assert_allclose(twin.mass_matrix(), pendulum.mass_matrix(), atol=1e-12, rtol=0)
         np.testing.assert_allclose(twin.gravity(), pendulum.gravity(), atol=1e-12, rtol=0)
         np.testing.assert_allclose(twin.nonlinear_effects(), pendulum.nonlinear_effects(), atol=1e-12, rtol=0)
-        np.testing.assert_allclose(twin.fingertip_positions(), pendulum.fingertip_positions(), atol=1e-12, rtol=0)
+        np.testing.assert_allclose(
+            twin.fingertip_positions(), pendulum.fingertip_positions(), atol=1e-12, rtol=0
+        )
 
 
 def test_armature_enters_the_mass_matrix(pendulum):

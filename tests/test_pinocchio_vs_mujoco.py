@@ -59,7 +59,9 @@ def _sweep(pair, random_states):
         sim.set_state(q, v)
         worst["M"] = max(worst["M"], np.abs(hand.mass_matrix() - sim.mass_matrix()).max())
         worst["nle"] = max(worst["nle"], np.abs(hand.nonlinear_effects() - sim.bias_force()).max())
-        worst["tips"] = max(worst["tips"], np.abs(hand.fingertip_positions() - sim.fingertip_positions()).max())
+        worst["tips"] = max(
+            worst["tips"], np.abs(hand.fingertip_positions() - sim.fingertip_positions()).max()
+        )
         sim.set_state(q)  # v = 0: qfrc_bias is gravity alone
         worst["g"] = max(worst["g"], np.abs(hand.gravity() - sim.bias_force()).max())
     return worst
@@ -94,7 +96,9 @@ def test_armature_matches_by_name(pair):
 
 def test_shadow_armature_is_menagerie_value(shadow):
     np.testing.assert_array_equal(shadow.hand.armature, np.full(24, 0.0002))
-    np.testing.assert_array_equal(shadow.sim.model.dof_armature[shadow.sim.joint_map.dof_index], np.full(24, 0.0002))
+    np.testing.assert_array_equal(
+        shadow.sim.model.dof_armature[shadow.sim.joint_map.dof_index], np.full(24, 0.0002)
+    )
 
 
 def test_joint_map_by_name(pair, rng):
@@ -113,7 +117,7 @@ def test_joint_map_by_name(pair, rng):
 
 def _tips_in(hand, frame: str) -> dict[str, np.ndarray]:
     placement = hand.frame_placement(frame)
-    return {n: placement.actInv(p) for n, p in zip(hand.tip_frames, hand.fingertip_positions())}
+    return {n: placement.actInv(p) for n, p in zip(hand.tip_frames, hand.fingertip_positions(), strict=True)}
 
 
 def test_shadow_fingertips_at_zero_match_check_values(shadow):
@@ -121,9 +125,9 @@ def test_shadow_fingertips_at_zero_match_check_values(shadow):
     q = np.zeros(hand.nv)
     hand.update(q)
     sim.set_state(q)
-    for name, pos in zip(hand.tip_frames, hand.fingertip_positions()):
+    for name, pos in zip(hand.tip_frames, hand.fingertip_positions(), strict=True):
         np.testing.assert_allclose(pos, Q_ZERO_IN_FOREARM[name], atol=CHECK_TOL, rtol=0)
-    for name, pos in zip(hand.tip_frames, sim.fingertip_positions()):  # base = world in MuJoCo
+    for name, pos in zip(hand.tip_frames, sim.fingertip_positions(), strict=True):  # base = world in MuJoCo
         np.testing.assert_allclose(pos, Q_ZERO_IN_FOREARM[name], atol=CHECK_TOL, rtol=0)
     for name, pos in _tips_in(hand, "rh_palm").items():
         np.testing.assert_allclose(pos, Q_ZERO_IN_PALM[name], atol=CHECK_TOL, rtol=0)

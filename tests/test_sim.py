@@ -61,7 +61,9 @@ def test_pendulum_plant_from_mjcf_twin_agrees(pendulum, random_states):
         sim.set_state(q, v)
         np.testing.assert_allclose(sim.mass_matrix(), pendulum.mass_matrix(), atol=1e-12, rtol=0)
         np.testing.assert_allclose(sim.bias_force(), pendulum.nonlinear_effects(), atol=1e-12, rtol=0)
-        np.testing.assert_allclose(sim.fingertip_positions(), pendulum.fingertip_positions(), atol=1e-12, rtol=0)
+        np.testing.assert_allclose(
+            sim.fingertip_positions(), pendulum.fingertip_positions(), atol=1e-12, rtol=0
+        )
 
 
 # ---------------------------------------------------------------- joint-map errors
