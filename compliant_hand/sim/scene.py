@@ -167,3 +167,44 @@ def build_hand_spec(
                 ctrlrange=[-limit, limit],
             )
     return spec
+
+
+def build_scene(
+    hand: HandModel,
+    scene_xml: str | None = None,
+    *,
+    coupling: str = "none",
+    timestep: float = DEFAULT_TIMESTEP,
+) -> mujoco.MjModel:
+    """Compile the hand attached into a task scene.
+
+    Args:
+        hand: the hand (see :func:`build_hand_spec`).
+        scene_xml: MJCF text of the task's objects (a whole ``<mujoco>`` document: assets,
+            static geoms, bodies with joints). Its ``<option>`` is overridden by the hand's
+            timestep, integrator and gravity so the plant matches the Pinocchio model.
+            ``None`` gives the bare hand.
+        coupling: ``"none"`` or ``"j0"``.
+        timestep: simulation step [s].
+    """
+    hand_spec = build_hand_spec(hand, coupling=coupling, timestep=timestep)
+    if scene_xml is None:
+        return hand_spec.compile()
+    try:
+        scene = mujoco.MjSpec.from_string(scene_xml)
+    except ValueError as exc:
+        raise ModelLoadError(f"task scene MJCF is malformed: {exc}") from None
+    scene.modelname = f"{hand.name}_scene"
+    scene.option.timestep = hand_spec.option.timestep
+    scene.option.integrator = hand_spec.option.integrator
+    scene.option.gravity = hand_spec.option.gravity
+    frame = scene.worldbody.add_frame()
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # an empty prefix keeps the hand's joint names as they are
+        scene.attach(hand_spec, frame=frame, prefix="")
+        try:
+            return scene.compile()
+        except ValueError as exc:
+            raise ModelLoadError(f"task scene does not compile with the hand: {exc}") from None

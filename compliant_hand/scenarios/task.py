@@ -1,0 +1,136 @@
+"""Task: a scenario compiled into a MuJoCo scene with its hand, reference and events."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from compliant_hand.hand_model import HandModel
+from compliant_hand.scenarios.demonstrator import Reference, TeleopTargets, finger_joints, resolve_keyframes
+from compliant_hand.scenarios.scenario import ScenarioError, ScenarioSpec
+from compliant_hand.sim import HandSim, build_scene
+
+
+class Task:
+    """One scenario, ready to run: the hand, the plant, the reference, the scripted events.
+
+    Args:
+        spec: the validated scenario.
+        coupling: plant actuation, ``"none"`` (24 torque-controlled joints) or ``"j0"``.
+
+    Attributes:
+        hand: the Pinocchio model (gravity set to the scenario's mounting).
+        sim: the MuJoCo plant with the task's objects.
+        reference: the clean demonstrator reference q_ref(t).
+        q0: the hand's initial configuration (nv,) [rad].
+    """
+
+    def __init__(self, spec: ScenarioSpec, *, coupling: str = "none"):
+        self.spec = spec
+        self.coupling = coupling
+        self.hand = HandModel.shadow_hand(gravity=spec.gravity)
+        self.sim = HandSim(self.hand, build_scene(self.hand, spec.scene_xml(), coupling=coupling))
+        model = self.sim.model
+        self.object_ids = []
+        for name in spec.objects:
+            body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+            if body_id < 0:
+                bodies = [model.body(i).name for i in range(model.nbody)]
+                raise ScenarioError(spec.path, "objects", f"no body {name!r} in {spec.scene_path.name}; bodies: {bodies}")
+            self.object_ids.append(body_id)
+        hand_bodies = {model.body(i).name for i in range(model.nbody)} & set(self._hand_link_names())
+        self.hand_body_ids = np.array(sorted(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in hand_bodies))
+        self._is_hand_body = np.zeros(model.nbody, dtype=bool)
+        self._is_hand_body[self.hand_body_ids] = True
+        self._support_geoms = {}
+        for event in spec.events:
+            body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, event.remove_support)
+            if body_id < 0:
+                raise ScenarioError(spec.path, "events.remove_support", f"no body {event.remove_support!r} in the scene")
+            self._support_geoms[event.remove_support] = np.flatnonzero(model.geom_bodyid == body_id)
+        self._contype0 = model.geom_contype.copy()
+        self._conaffinity0 = model.geom_conaffinity.copy()
+        self._rgba0 = model.geom_rgba.copy()
+
+        q0 = self.hand.neutral()
+        for name, value in spec.initial_pose.items():
+            q0[self.hand.joint_index(name)] = value
+        self.q0 = np.clip(q0, self.hand.lower, self.hand.upper)
+        self.reset()
+        positions = {n: self.sim.data.xpos[i].copy() for n, i in zip(spec.objects, self.object_ids, strict=True)}
+        times, poses, self.ik_residuals = resolve_keyframes(spec, self.hand, positions)
+        self.reference = Reference(times, poses)
+        perturbed = np.zeros(self.hand.nv, dtype=bool)
+        for finger in spec.fingers:
+            perturbed[finger_joints(self.hand, finger)] = True
+        self.perturbed_joints = perturbed
+        self._done_events: set[int] = set()
+
+    def _hand_link_names(self) -> list[str]:
+        return [f.name for f in self.hand.model.frames]
+
+    def teleop_targets(self, seed: int) -> TeleopTargets:
+        """The TeachNet-like target stream of one episode."""
+        return TeleopTargets(self.reference, self.spec.teleop, seed, self.hand.nv, self.perturbed_joints)
+
+    def reset(self) -> None:
+        """Restore the initial scene (objects, supports) and the hand at ``q0`` at rest."""
+        model = self.sim.model
+        model.geom_contype[:] = self._contype0
+        model.geom_conaffinity[:] = self._conaffinity0
+        model.geom_rgba[:] = self._rgba0
+        self._done_events = set()
+        self.sim.reset(self.q0)
+
+    def apply_events(self, t: float) -> list[str]:
+        """Fire the scripted events due at time ``t``; return the names of those fired now."""
+        fired = []
+        model = self.sim.model
+        for k, event in enumerate(self.spec.events):
+            if k in self._done_events or t < event.t:
+                continue
+            geoms = self._support_geoms[event.remove_support]
+            model.geom_contype[geoms] = 0
+            model.geom_conaffinity[geoms] = 0
+            model.geom_rgba[geoms, 3] = 0.15
+            self._done_events.add(k)
+            fired.append(event.remove_support)
+        return fired
+
+    def object_poses(self) -> np.ndarray:
+        """World position and quaternion (w, x, y, z) of each scenario object (n_obj, 7)."""
+        d = self.sim.data
+        return np.hstack([d.xpos[self.object_ids], d.xquat[self.object_ids]])
+
+    def joint_value(self, joint: str) -> float:
+        """Position of a scene joint (a door hinge, a cap) [rad]."""
+        model = self.sim.model
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+        if jid < 0:
+            raise ScenarioError(self.spec.path, "success.joint", f"no joint {joint!r} in the scene")
+        return float(self.sim.data.qpos[model.jnt_qposadr[jid]])
+
+    def hand_object_contacts(self) -> list[tuple[int, int, np.ndarray, float, np.ndarray]]:
+        """Contacts between a hand body and a non-hand body.
+
+        Returns:
+            Tuples (hand body id, other body id, world position (3,), normal force [N],
+            world force on the hand body (3,)).
+        """
+        model, data = self.sim.model, self.sim.data
+        out = []
+        wrench = np.zeros(6)
+        for i in range(data.ncon):
+            con = data.contact[i]
+            if con.efc_address < 0:
+                continue
+            b1, b2 = model.geom_bodyid[con.geom1], model.geom_bodyid[con.geom2]
+            h1, h2 = self._is_hand_body[b1], self._is_hand_body[b2]
+            if h1 == h2:
+                continue
+            mujoco.mj_contactForce(model, data, i, wrench)
+            force = con.frame.reshape(3, 3).T @ wrench[:3]  # on geom2 from geom1, world frame
+            hand_body, other = (b1, b2) if h1 else (b2, b1)
+            on_hand = -force if h1 else force
+            out.append((int(hand_body), int(other), con.pos.copy(), float(wrench[0]), on_hand))
+        return out
