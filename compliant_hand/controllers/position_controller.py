@@ -1,0 +1,87 @@
+"""Baseline (c) of the seed: a stiff joint position servo ("position mode")."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from compliant_hand.controllers.controller import DEFAULT_CONTROL_DT, Controller, inertia_diagonal, pd_gains, per_joint
+from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.hand_model import HandModel
+
+#: Default servo bandwidth [Hz]: ω = 2π·20 ≈ 126 rad/s, ω·dt ≈ 0.13 at 1 kHz.
+DEFAULT_POSITION_BANDWIDTH_HZ = 20.0
+
+
+class PositionController(Controller):
+    """High-gain PD at the torque level, standing in for the seed's position mode.
+
+    ``τ = τ_model − K_p e − K_v ė`` with ``K_p = m ω²``, ``K_v = 2 ζ ω m``,
+    ``ω = 2π·bandwidth_hz`` and m the largest diagonal entry of M(q) per joint
+    (:func:`~compliant_hand.controllers.controller.inertia_diagonal`).
+
+    Why a torque-level PD rather than MuJoCo position actuators: the torque then passes
+    through exactly the same target filter and effort saturation as the two impedance
+    controllers (a fair comparison, one actuator model for all three), the same object
+    can drive a real torque-controlled hand, and the servo's stiffness is an explicit,
+    stated number. The default 20 Hz (K_p ≈ 3.2 N m/rad on a distal phalanx, 16× the
+    impedance default) is as stiff as an explicit 1 kHz loop tolerates with margin:
+    ``ω·dt ≈ 0.13`` and ``K_v·dt/m ≈ 0.25`` (M's coupling raises the largest eigenvalue
+    of M⁻¹K_p to about 2 ω², still ``√2·ω·dt ≈ 0.18``). A real servo has no model, so
+    ``tau_model`` defaults to ``"none"``; its stiffness keeps gravity sag small.
+
+    Args:
+        hand: the hand model.
+        bandwidth_hz: servo bandwidth [Hz] (scalar or (nv,)), used when ``kp``/``kv`` are
+            not given.
+        damping_ratio: ζ (dimensionless), default 1 (critically damped).
+        kp: explicit stiffness [N m/rad] (scalar or (nv,)).
+        kv: explicit damping [N m s/rad] (scalar or (nv,)).
+        control_dt: the control period the gains are checked against [s]; a warning-free
+            check raises if ``ω·dt > 0.5`` (unstable or nearly so).
+        tau_model: default ``"none"``.
+        **kwargs: the shared :class:`Controller` options.
+    """
+
+    name = "position"
+
+    def __init__(
+        self,
+        hand: HandModel,
+        *,
+        bandwidth_hz: float | npt.ArrayLike = DEFAULT_POSITION_BANDWIDTH_HZ,
+        damping_ratio: float = 1.0,
+        kp: float | npt.ArrayLike | None = None,
+        kv: float | npt.ArrayLike | None = None,
+        control_dt: float = DEFAULT_CONTROL_DT,
+        tau_model: str = "none",
+        **kwargs,
+    ):
+        super().__init__(hand, tau_model=tau_model, **kwargs)
+        bw = per_joint(bandwidth_hz, self.nv, "bandwidth_hz")
+        if not (bw > 0).all():
+            raise InvalidParameterError(f"bandwidth_hz must be > 0, got {bw.tolist()}")
+        if not damping_ratio > 0:
+            raise InvalidParameterError(f"damping_ratio must be > 0, got {damping_ratio!r}")
+        if kp is None and 2 * np.pi * bw.max() * control_dt > 0.5:
+            raise InvalidParameterError(
+                f"bandwidth_hz={bw.max():g} is too high for control_dt={control_dt:g} s "
+                f"(need 2*pi*bandwidth*dt <= 0.5, i.e. <= {0.5 / (2 * np.pi * control_dt):.0f} Hz)"
+            )
+        self.bandwidth_hz = bw
+        self.damping_ratio = float(damping_ratio)
+        k, d = pd_gains(inertia_diagonal(hand), bw, self.damping_ratio)
+        self.kp = per_joint(k if kp is None else kp, self.nv, "kp")
+        self.kv = per_joint(d if kv is None else kv, self.nv, "kv")
+        self._zero_ff = np.zeros(self.nv)
+
+    def _gains(self, e, e_dot, eps, dt, M):
+        return self.kp, self.kv, self._zero_ff
+
+    def _params(self) -> dict:
+        return {
+            "bandwidth_hz": self.bandwidth_hz.tolist(),
+            "damping_ratio": self.damping_ratio,
+            "kp": self.kp.tolist(),
+            "kv": self.kv.tolist(),
+        }
