@@ -19,6 +19,7 @@ Example:
 from __future__ import annotations
 
 import json
+import math
 import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
@@ -45,6 +46,10 @@ def check_vector(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
     Returns:
         A new float64 array of shape ``(size,)``.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        arr = value.copy()  # fast path: one copy and one finiteness test
+        if math.isfinite(float(arr @ arr)):
+            return arr
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -165,6 +170,9 @@ class HandModel:
         self._q.setflags(write=False)
         self._v.setflags(write=False)
         self._lower_tri = np.tril_indices(nv, -1)
+        # Pinocchio 3 fills only the upper triangle of M in crba; newer releases fill both.
+        pin.crba(self.model, self.data, self.neutral())
+        self._symmetrize = not np.allclose(self.data.M, self.data.M.T)
         # Description facts the MuJoCo plant reads (set by the loaders; users may edit them):
         self.collision_exclude: list[tuple[str, str]] = []  # link pairs never in contact
         self.coupled_pairs: list[tuple[str, str, str]] = []  # (J1, J2, tendon name) of J0 couplings
@@ -254,12 +262,16 @@ class HandModel:
     @classmethod
     def allegro_hand(cls, side: str = "right", *, gravity: npt.ArrayLike | None = None) -> HandModel:
         """example-robot-data's Allegro hand (16 DoF), inertias balanced as MuJoCo requires."""
-        return cls.from_urdf(
+        hand = cls.from_urdf(
             assets.allegro_hand_urdf(side),
             balance_inertia=True,
             gravity=gravity,
             name=f"allegro_hand_{side}",
         )
+        # The palm box overlaps the thumb's second link at rest; MuJoCo filters only
+        # parent-child pairs, and link_13.0 is the palm's grandchild.
+        hand.collision_exclude = [("palm_link", "link_13.0")]
+        return hand
 
     # ------------------------------------------------------------------ properties
     @property
@@ -309,12 +321,12 @@ class HandModel:
 
     @property
     def q(self) -> np.ndarray:
-        """Configuration of the last update (read-only view) [rad]."""
+        """Configuration of the last update (a private copy; do not modify) [rad]."""
         return self._q
 
     @property
     def v(self) -> np.ndarray:
-        """Velocity of the last update (read-only view) [rad/s]."""
+        """Velocity of the last update (a private copy; do not modify) [rad/s]."""
         return self._v
 
     def joint_index(self, name: str) -> int:
@@ -363,8 +375,6 @@ class HandModel:
         nv = self.model.nv
         q = check_vector(q, nv, "q")
         v = np.zeros(nv) if v is None else check_vector(v, nv, "v")
-        q.setflags(write=False)
-        v.setflags(write=False)
         self._q, self._v = q, v
         pin.crba(self.model, self.data, q)
         pin.computeGeneralizedGravity(self.model, self.data, q)
@@ -385,7 +395,8 @@ class HandModel:
         """
         self._require_update()
         M = self.data.M
-        M[self._lower_tri] = M.T[self._lower_tri]  # CRBA fills the upper triangle only
+        if self._symmetrize:
+            M[self._lower_tri] = M.T[self._lower_tri]
         return M.copy() if copy else M
 
     def gravity(self, copy: bool = True) -> np.ndarray:

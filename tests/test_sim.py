@@ -217,12 +217,6 @@ def test_no_contacts_at_rest_shadow(shadow):
     assert sim.contacts() == []
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="HandModel.allegro_hand() sets no collision_exclude: at q=0 (and neutral()) the Allegro "
-    "palm_link box overlaps link_13.0 (thumb, grandchild of the palm, not parent-filtered), "
-    "so MuJoCo reports ~500 N of self-contact at rest",
-)
 def test_no_contacts_at_rest_allegro(allegro):
     hand, sim, _ = allegro
     sim.reset(hand.neutral())
