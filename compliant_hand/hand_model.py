@@ -321,12 +321,12 @@ class HandModel:
 
     @property
     def q(self) -> np.ndarray:
-        """Configuration of the last update (a private copy; do not modify) [rad]."""
+        """Configuration of the last update (read-only copy) [rad]."""
         return self._q
 
     @property
     def v(self) -> np.ndarray:
-        """Velocity of the last update (a private copy; do not modify) [rad/s]."""
+        """Velocity of the last update (read-only copy) [rad/s]."""
         return self._v
 
     def joint_index(self, name: str) -> int:
@@ -375,6 +375,8 @@ class HandModel:
         nv = self.model.nv
         q = check_vector(q, nv, "q")
         v = np.zeros(nv) if v is None else check_vector(v, nv, "v")
+        q.flags.writeable = False
+        v.flags.writeable = False
         self._q, self._v = q, v
         pin.crba(self.model, self.data, q)
         pin.computeGeneralizedGravity(self.model, self.data, q)
