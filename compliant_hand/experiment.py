@@ -1,0 +1,212 @@
+"""Trials × controllers × tasks in a process pool; result files that resume after a kill.
+
+Each finished episode is written atomically to ``DIR/episodes/TASK/CONTROLLER/seed_S.npz``;
+a rerun skips episodes whose file exists, so an interrupted ``compare`` resumes without
+redoing work. ``summary.json`` and ``summary.md`` are rebuilt from the episode files.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from compliant_hand import __version__
+from compliant_hand.assets import tasks_dir
+from compliant_hand.controllers.registry import from_config
+from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.io import atomic_write_json, atomic_write_text
+from compliant_hand.rollout import EpisodeLog, run_episode
+from compliant_hand.scenarios import ALL_TASKS, make_task
+
+CONTROLLER_NAMES = ("adaptive", "fixed", "position")
+_TASK_CACHE: dict[tuple[str, str], Any] = {}
+
+
+def controller_config(name: str, config_dir: Path | None = None) -> dict:
+    """Parameters of controller ``name`` from ``tasks/controllers/NAME.yaml`` (safe YAML)."""
+    path = (config_dir or tasks_dir() / "controllers") / f"{name}.yaml"
+    if not path.is_file():
+        raise InvalidParameterError(f"no controller config {path}; controllers: {', '.join(CONTROLLER_NAMES)}")
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict):
+        raise InvalidParameterError(f"{path}: expected a mapping of controller parameters")
+    return data
+
+
+def episode_path(out: Path, task: str, controller: str, seed: int) -> Path:
+    """Where one episode's log lives."""
+    return out / "episodes" / task / controller / f"seed_{seed}.npz"
+
+
+def _run_one(job: tuple[str, str, int, str, str]) -> tuple[str, str, int, dict]:
+    task_name, controller, seed, out, coupling = job
+    key = (task_name, coupling)
+    if key not in _TASK_CACHE:  # one compiled scene per worker process
+        _TASK_CACHE[key] = make_task(task_name, coupling=coupling)
+    task = _TASK_CACHE[key]
+    ctrl = from_config(controller, task.hand, controller_config(controller))
+    log = run_episode(task, ctrl, seed)
+    log.save(episode_path(Path(out), task_name, controller, seed))
+    return task_name, controller, seed, log.metrics
+
+
+def run_trials(
+    tasks: Sequence[str],
+    controllers: Sequence[str],
+    trials: int,
+    out: str | Path,
+    *,
+    seed: int = 0,
+    workers: int | None = None,
+    coupling: str = "none",
+    progress: bool = True,
+) -> list[tuple[str, str, int]]:
+    """Run every missing episode; return the (task, controller, seed) triples that exist afterwards."""
+    out = Path(out)
+    for t in tasks:
+        if t not in ALL_TASKS:
+            raise InvalidParameterError(f"unknown task {t!r}; tasks: {', '.join(ALL_TASKS)}")
+    for c in controllers:
+        controller_config(c)
+    jobs, done = [], []
+    for t in tasks:
+        for c in controllers:
+            for s in range(seed, seed + trials):
+                (done if episode_path(out, t, c, s).is_file() else jobs).append((t, c, s))
+    workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
+    payload = [(t, c, s, str(out), coupling) for t, c, s in jobs]
+    bar = _progress(len(payload), progress, f"{len(done)} done, running")
+    if workers == 1:
+        for job in payload:
+            _run_one(job)
+            bar.update(1)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for fut in as_completed([pool.submit(_run_one, j) for j in payload]):
+                fut.result()
+                bar.update(1)
+    bar.close()
+    return [(t, c, s) for t in tasks for c in controllers for s in range(seed, seed + trials)]
+
+
+def _progress(total: int, enabled: bool, desc: str):
+    try:
+        from tqdm import tqdm
+
+        return tqdm(total=total, disable=not enabled, desc=desc, unit="episode")
+    except ImportError:  # pragma: no cover - tqdm is a core dependency
+
+        class _Null:
+            def update(self, n):
+                pass
+
+            def close(self):
+                pass
+
+        return _Null()
+
+
+def summarise(out: str | Path, episodes: Sequence[tuple[str, str, int]], config: dict) -> dict:
+    """Build ``summary.json`` / ``summary.md`` from the episode files."""
+    out = Path(out)
+    tasks: dict[str, dict] = {}
+    for t, c, s in episodes:
+        log = EpisodeLog.load(episode_path(out, t, c, s))
+        entry = tasks.setdefault(t, {}).setdefault(c, {"trials": 0, "_m": {}})
+        entry["trials"] += 1
+        for name, value in log.metrics.items():
+            entry["_m"].setdefault(name, []).append(value)
+    for t, per in tasks.items():
+        for c, entry in per.items():
+            values = entry.pop("_m")
+            entry["success_rate"] = float(np.mean(values.get("success", [0.0])))
+            entry["metrics"] = {k: {"mean": float(np.mean(v)), "std": float(np.std(v))} for k, v in values.items()}
+    summary = {"tasks": tasks, "config": config}
+    atomic_write_json(out / "summary.json", summary)
+    atomic_write_text(out / "summary.md", summary_markdown(summary))
+    return summary
+
+
+TABLE_METRICS = (
+    ("success_rate", "success", "{:.0%}"),
+    ("tracking_rms", "track RMS [rad]", "{:.3f}"),
+    ("max_contact_force", "max F [N]", "{:.2f}"),
+    ("mean_contact_force", "mean F [N]", "{:.2f}"),
+    ("peak_tau", "peak |τ| [N m]", "{:.2f}"),
+)
+TASK_METRIC = {
+    "hold": ("hold_time", "hold [s]"),
+    "door": ("door_angle_max", "door max [rad]"),
+    "cap": ("cap_angle_max", "cap max [rad]"),
+    "touch": ("contact_dispersion", "dispersion [mm]"),
+}
+
+
+def summary_markdown(summary: dict) -> str:
+    """The summary as a Markdown table (mean ± std over trials)."""
+    lines = [
+        "| task | controller | trials | " + " | ".join(h for _, h, _ in TABLE_METRICS) + " | task metric |",
+        "|---" * (4 + len(TABLE_METRICS)) + "|",
+    ]
+    for t, per in summary["tasks"].items():
+        for c, e in per.items():
+            cells = []
+            for key, _, fmt in TABLE_METRICS:
+                if key == "success_rate":
+                    cells.append(fmt.format(e["success_rate"]))
+                else:
+                    m = e["metrics"].get(key, {"mean": float("nan"), "std": 0.0})
+                    cells.append(f"{fmt.format(m['mean'])} ± {fmt.format(m['std'])}")
+            task_cell = ""
+            for name in ("hold_time", "door_angle_max", "cap_angle_max", "contact_dispersion", "slip_events"):
+                if name in e["metrics"]:
+                    m = e["metrics"][name]
+                    scale = 1000.0 if name == "contact_dispersion" else 1.0
+                    unit = {"hold_time": "s", "contact_dispersion": "mm", "slip_events": ""}.get(name, "rad")
+                    task_cell += f"{name} {m['mean'] * scale:.3g}±{m['std'] * scale:.2g} {unit}; "
+            lines.append(f"| {t} | {c} | {e['trials']} | " + " | ".join(cells) + f" | {task_cell.rstrip('; ')} |")
+    cfg = summary["config"]
+    lines += ["", f"compliant_hand {cfg.get('version')}, seeds {cfg.get('seed')}..{cfg.get('seed', 0) + cfg.get('trials', 1) - 1}, "
+              f"source {cfg.get('source')}, coupling {cfg.get('coupling')}."]
+    return "\n".join(lines) + "\n"
+
+
+def compare(
+    tasks: Sequence[str],
+    controllers: Sequence[str],
+    trials: int,
+    out: str | Path,
+    *,
+    seed: int = 0,
+    workers: int | None = None,
+    coupling: str = "none",
+    figures: bool = True,
+    progress: bool = True,
+) -> dict:
+    """Run (or resume) the comparison and write summary.json, summary.md and the figures."""
+    episodes = run_trials(tasks, controllers, trials, out, seed=seed, workers=workers, coupling=coupling,
+                          progress=progress)
+    config = {
+        "version": __version__,
+        "tasks": list(tasks),
+        "controllers": {c: controller_config(c) for c in controllers},
+        "trials": trials,
+        "seed": seed,
+        "source": "scripted",
+        "coupling": coupling,
+    }
+    summary = summarise(out, episodes, config)
+    if figures:
+        try:
+            from compliant_hand.viz.figures import write_figures
+        except ImportError as exc:  # matplotlib missing: the viz extra
+            print(f"figures skipped ({exc}); install compliant_hand[viz]")
+        else:
+            write_figures(Path(out), episodes)
+    return summary

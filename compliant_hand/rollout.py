@@ -1,0 +1,184 @@
+"""run_episode: the single loop that wires target source, controller and plant together.
+
+One control step (1 kHz, the plant's timestep): scripted events → target (TeachNet-like
+stream) → ``controller.compute`` (filter, model terms, saturation) → ``HandSim.step``.
+Forces and torques are tracked every step; the time series are logged every
+``log_every`` steps (100 Hz by default).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from compliant_hand import metrics
+from compliant_hand.controllers import Controller
+from compliant_hand.io import atomic_save_npz, load_npz
+from compliant_hand.scenarios.task import Task
+
+LOG_EVERY = 10  # control steps between logged samples
+
+
+@dataclass
+class EpisodeLog:
+    """Time series of one episode (arrays) plus its metadata and metrics."""
+
+    arrays: dict[str, np.ndarray]
+    meta: dict[str, Any]
+    metrics: dict[str, float] = field(default_factory=dict)
+
+    def save(self, path: str | Path) -> Path:
+        """Write an ``.npz`` atomically (metadata and metrics as a JSON string, no pickle)."""
+        header = json.dumps({"meta": self.meta, "metrics": self.metrics}, default=float)
+        return atomic_save_npz(path, header=np.array(header), **self.arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> EpisodeLog:
+        """Read an episode written by :meth:`save`."""
+        arrays = load_npz(path)
+        header = json.loads(str(arrays.pop("header")))
+        return cls(arrays, header["meta"], header["metrics"])
+
+
+def run_episode(task: Task, controller: Controller, seed: int, *, log_every: int = LOG_EVERY) -> EpisodeLog:
+    """Run one episode of ``task`` with ``controller``; deterministic for a given seed.
+
+    Args:
+        task: the compiled scenario (reset here).
+        controller: any :class:`~compliant_hand.controllers.Controller` built for ``task.hand``.
+        seed: seeds the TeachNet-like perturbation (bias and noise).
+        log_every: control steps between logged samples.
+    """
+    spec, sim, hand = task.spec, task.sim, task.hand
+    task.reset()
+    controller.reset(task.q0)
+    targets = task.teleop_targets(seed)
+    dt = sim.timestep
+    n_steps = int(round(spec.duration / dt))
+    effort = hand.effort_limit
+    joint = spec.success.get("joint")
+    obj_id = task.object_ids[0]
+
+    logs: dict[str, list] = {k: [] for k in ("t", "q", "v", "q_des", "q_ref", "tau", "stiffness", "damping",
+                                             "feedforward", "cost", "objects", "task_joint")}
+    con_rows: list[tuple] = []
+    peak_tau = 0.0
+    all_forces: list[float] = []
+    nonfinite = out_of_limit = saturated_steps = 0
+    release_t = min((e.t for e in spec.events), default=None)
+
+    for k in range(n_steps):
+        t = k * dt
+        task.apply_events(t)
+        state = sim.state()
+        out = controller.compute(state.q, state.v, targets(t), dt)
+        tau = out.tau
+        if not np.isfinite(tau).all():
+            nonfinite += 1
+        if (np.abs(tau) > effort + 1e-12).any():
+            out_of_limit += 1
+        saturated_steps += int(out.saturated.any())
+        peak_tau = max(peak_tau, float(np.max(np.abs(tau))))
+        sim.step(tau)
+        contacts = task.hand_object_contacts()
+        all_forces.extend(c[3] for c in contacts)
+        if k % log_every == 0:
+            logs["t"].append(t)
+            logs["q"].append(state.q)
+            logs["v"].append(state.v)
+            logs["q_des"].append(out.q_des)
+            logs["q_ref"].append(task.reference(t))
+            logs["tau"].append(tau)
+            logs["stiffness"].append(out.stiffness)
+            logs["damping"].append(out.damping)
+            logs["feedforward"].append(out.feedforward)
+            logs["cost"].append(out.cost)
+            logs["objects"].append(task.object_poses())
+            logs["task_joint"].append(task.joint_value(joint) if joint else 0.0)
+            if contacts:
+                rot = sim.data.xmat[obj_id].reshape(3, 3)
+                org = sim.data.xpos[obj_id]
+                for body, other, pos, fn, _ in contacts:
+                    con_rows.append((t, body, other, *pos, *(rot.T @ (pos - org)), fn))
+
+    arrays = {k: np.asarray(v, dtype=float) for k, v in logs.items()}
+    cons = np.asarray(con_rows, dtype=float).reshape(-1, 10)
+    arrays.update(
+        contact_t=cons[:, 0],
+        contact_body=cons[:, 1].astype(int),
+        contact_other=cons[:, 2].astype(int),
+        contact_pos=cons[:, 3:6],
+        contact_pos_obj=cons[:, 6:9],
+        contact_force=cons[:, 9],
+    )
+    counters = controller.counters()
+    meta = {
+        "task": spec.summary(),
+        "controller": controller.name,
+        "controller_params": controller.params(),
+        "seed": int(seed),
+        "source": "scripted",
+        "coupling": task.coupling,
+        "timestep": dt,
+        "log_every": log_every,
+        "body_names": [sim.model.body(i).name for i in range(sim.model.nbody)],
+        "joint_names": list(hand.joint_names),
+        "perturbed_joints": task.perturbed_joints.tolist(),
+        "counters": counters,
+        "release_time": release_t,
+    }
+    max_f, mean_f = metrics.force_statistics(all_forces)
+    m = {
+        "tracking_rms": metrics.tracking_rms(arrays["q"], arrays["q_des"], task.perturbed_joints),
+        "peak_tau": peak_tau,
+        "mean_cost": float(np.mean(arrays["cost"])),
+        "max_contact_force": max_f,
+        "mean_contact_force": mean_f,
+        "nonfinite_torques": float(nonfinite),
+        "out_of_limit_torques": float(out_of_limit),
+        "saturated_steps": float(saturated_steps),
+    }
+    m.update(task_metrics(spec.success, arrays, release_t, meta))
+    return EpisodeLog(arrays, meta, m)
+
+
+def task_metrics(success: dict, arrays: dict[str, np.ndarray], release_t: float | None, meta: dict) -> dict:
+    """The scenario-specific metrics and the ``success`` flag (1.0 or 0.0)."""
+    kind = success["kind"]
+    t = arrays["t"]
+    out: dict[str, float] = {}
+    if kind == "hold":
+        pos = arrays["objects"][:, 0, :3]
+        held = metrics.hold_time(t, pos, release_t if release_t is not None else 0.0, success["max_slip"])
+        # holding also needs contact with the hand at the end (not resting on something else)
+        touching = arrays["contact_t"].size and arrays["contact_t"].max() >= t[-1] - 0.05
+        out["hold_time"] = held
+        out["success"] = float(held >= success["min_hold_time"] and bool(touching))
+    elif kind in ("door", "cap"):
+        angle = arrays["task_joint"]
+        name = "door_angle" if kind == "door" else "cap_angle"
+        out[f"{name}_max"] = float(np.max(np.abs(angle)))
+        out[f"{name}_final"] = float(angle[-1])
+        out["success"] = float(out[f"{name}_max"] >= success["min_angle"])
+    elif kind == "touch":
+        sel = arrays["contact_t"] >= success["settle_time"]
+        pts, bodies = arrays["contact_pos_obj"][sel], arrays["contact_body"][sel]
+        ct = arrays["contact_t"][sel]
+        out["contact_dispersion"] = metrics.contact_dispersion(pts, bodies)
+        out["slip_events"] = float(
+            metrics.slip_events(ct, pts, bodies, success["slip_threshold"], success["slip_window"])
+        )
+        names = meta["body_names"]
+        n_samples = max(1, int(np.sum(t >= success["settle_time"])))
+        fractions = []
+        for finger in success["fingers"]:
+            body = f"rh_{finger.lower()}distal"
+            hit = {tc for tc, b in zip(ct, bodies, strict=True) if names[int(b)] == body}
+            fractions.append(len(hit) / n_samples)
+        out["min_contact_fraction"] = float(min(fractions)) if fractions else 0.0
+        out["success"] = float(out["min_contact_fraction"] >= success["min_contact_fraction"])
+    return out

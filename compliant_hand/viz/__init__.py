@@ -1,0 +1,1 @@
+"""Visualisation: result figures (matplotlib); meshcat viewer to come (viz extra)."""
