@@ -217,13 +217,24 @@ class AdaptiveImpedanceController(Controller):
 
     # ------------------------------------------------------------------ state
     def _reset(self) -> None:
-        # θ = base[:, :, None] + delta. A per-joint constant initial weight lives in ``base``
-        # so that, with Q = 0, θᵀg equals it bit for bit (Σg = 1 holds only to rounding).
+        # θ = base[:, :, None] + delta. Without forgetting, a per-joint constant initial
+        # weight lives in ``base`` so that with Q = 0, θᵀg equals it bit for bit (Σg = 1
+        # holds only to rounding); the bounds are then applied to delta shifted by base.
         t0 = self._theta0
-        constant = (t0 == t0[:, :, :1]).all(axis=2)
-        self._base = np.where(constant, t0[:, :, 0], 0.0)
+        if self.forgetting:
+            self._base = np.zeros(t0.shape[:2])
+        else:
+            constant = (t0 == t0[:, :, :1]).all(axis=2)
+            self._base = np.where(constant, t0[:, :, 0], 0.0)
         self._delta = t0 - self._base[:, :, None]
+        shape = t0.shape  # full-shape bounds: same-shape ufuncs are ~4x faster than broadcast ones
+        self._dlo = np.ascontiguousarray(np.broadcast_to((self._lo - self._base)[:, :, None], shape))
+        self._dhi = np.ascontiguousarray(np.broadcast_to((self._hi - self._base)[:, :, None], shape))
         self._scale = 1.0
+        self._drive = np.empty((3, self.nv))
+        self._err = np.ones((3, self.nv))  # rows: e, ė, 1
+        self._outer = np.empty_like(self._delta)
+        self._qdt_dt = None
         self.basis.reset()
 
     @property
@@ -253,31 +264,33 @@ class AdaptiveImpedanceController(Controller):
 
     def _gains(self, e, e_dot, eps, dt, M):
         g = self.basis.step(dt)
-        stale = self.target_filter.stale and self.stale_ramp_time is not None
-        if not stale:
+        if not (self.stale_ramp_time is not None and self.target_filter.stale):
+            err, drive = self._err, self._drive
+            err[0] = e
+            err[1] = e_dot
+            np.multiply(err, eps, out=drive)
             if self.inertia_normalised:
-                Q = self._Q_per_m * M.diagonal()
+                drive *= self._Q_per_m * M.diagonal()
+                drive *= dt
             else:
-                Q = self._Q
-            drive = np.empty((3, self.nv))
-            np.multiply(eps, e, out=drive[0])
-            np.multiply(eps, e_dot, out=drive[1])
-            drive[2] = eps
-            drive *= Q
-            drive *= dt
+                if self._qdt_dt != dt:  # cache Q·dt for a constant control period
+                    self._qdt = self._Q * dt
+                    self._qdt_dt = dt
+                drive *= self._qdt
             delta = self._delta
             if self.forgetting:
-                gamma = self.forgetting_a / (1.0 + self.forgetting_b * float(eps @ eps))
-                keep = 1.0 - dt * gamma
-                self._base *= keep
-                delta *= keep
-            delta += drive[:, :, None] * g
+                gamma = self.forgetting_a / (1.0 + self.forgetting_b * eps.dot(eps))
+                delta *= 1.0 - dt * gamma  # base is zero when forgetting is on
+            np.multiply(drive[:, :, None], g, out=self._outer)
+            delta += self._outer
             if self.bounds:
-                base = self._base[:, :, None]
-                np.clip(delta, self._lo[:, :, None] - base, self._hi[:, :, None] - base, out=delta)
-        prof = self._base + self._delta @ g
+                np.maximum(delta, self._dlo, out=delta)
+                np.minimum(delta, self._dhi, out=delta)
+        prof = self._delta @ g
+        prof += self._base
         if self.bounds:  # exact bounds despite rounding in θᵀg
-            np.clip(prof, self._lo, self._hi, out=prof)
+            np.maximum(prof, self._lo, out=prof)
+            np.minimum(prof, self._hi, out=prof)
         if self.stale_ramp_time is not None:
             rate = (1.0 - self.stale_gain_floor) * dt / self.stale_ramp_time
             if self.target_filter.stale:
@@ -285,8 +298,7 @@ class AdaptiveImpedanceController(Controller):
             else:
                 self._scale = min(self._scale + rate, 1.0)
             if self._scale != 1.0:
-                prof[0] *= self._scale
-                prof[1] *= self._scale
+                prof[:2] *= self._scale
         return prof[0], prof[1], prof[2]
 
     def _params(self) -> dict:

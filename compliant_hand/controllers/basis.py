@@ -110,6 +110,7 @@ class PhaseBasis:
         self.widths = h
         self.freeze = bool(freeze)
         self._neg_half_h = -0.5 * h
+        self._ones = np.ones(self.n_basis)
         self.reset()
 
     def reset(self) -> None:
@@ -124,8 +125,10 @@ class PhaseBasis:
             self.s *= math.exp(-dt / self.tau_s)
             self.t += dt
             d = self.s - self.centres
-            w = np.exp(self._neg_half_h * d * d)
-            total = w.sum()
+            d *= d
+            d *= self._neg_half_h
+            w = np.exp(d, out=d)
+            total = w.dot(self._ones)
             if total > 0.0:
                 self._g = w / total
             # else: every Gaussian underflowed (s far beyond the last centre): keep g

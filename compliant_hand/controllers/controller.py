@@ -36,6 +36,9 @@ DEFAULT_CONTROL_DT = 0.001  # [s]: the rate every project plant runs at, used to
 class ControlOutput(NamedTuple):
     """Result of one :meth:`Controller.compute` call (arrays are (nv,), Pinocchio order).
 
+    Arrays are owned by the caller, except that constant gains of the baselines are shared
+    read-only arrays.
+
     Attributes:
         tau: joint torque to apply, saturated at the effort limits [N m].
         stiffness: diagonal of K_s used this step [N m/rad].
@@ -219,7 +222,7 @@ class Controller(ABC):
             InvalidStateError: non-finite or wrongly sized ``q``, ``v`` or ``q_des``.
             InvalidParameterError: ``dt`` not finite and > 0.
         """
-        if not (dt > 0.0 and dt < math.inf):  # also rejects NaN and non-numbers raise TypeError
+        if not (0.0 < dt < math.inf):  # also rejects NaN
             raise InvalidParameterError(f"dt must be finite and > 0 [s], got {dt!r}")
         hand = self.hand
         hand.update(q, v)
@@ -234,7 +237,7 @@ class Controller(ABC):
         e_dot = v if v_d is None else v - v_d
         eps = e_dot + self.pi * e
         M = hand.mass_matrix(copy=False)
-        cost = 0.5 * float(eps @ (M @ eps))
+        cost = 0.5 * float(eps @ M @ eps)
         tm = self.tau_model
         if tm == "gravity":
             tau_m = hand.gravity()
@@ -247,17 +250,19 @@ class Controller(ABC):
                 qr_ddot = qr_ddot + self._check_a_des(a_des)
             tau_m = M @ qr_ddot + hand.coriolis(copy=False) @ qr_dot + hand.gravity(copy=False)
         K, D, ff = self._gains(e, e_dot, eps, dt, M)
-        raw = tau_m - K * e - D * e_dot - ff
-        if not np.isfinite(raw).all():  # cannot happen with finite inputs and parameters; never emit it
+        raw = tau_m - ff
+        raw -= K * e
+        raw -= D * e_dot
+        if not math.isfinite(raw.dot(self._zeros)):  # raw·0 is NaN iff an entry is non-finite  # cannot happen with finite inputs and parameters; never emit it
             raise InvalidStateError(f"{self.name} controller produced a non-finite torque at q={q.tolist()}")
-        tau = np.clip(raw, self._neg_limit, self.effort_limit)
+        tau = np.minimum(raw, self.effort_limit)
+        np.maximum(tau, self._neg_limit, out=tau)
         sat = tau != raw
-        n_sat = int(np.count_nonzero(sat))
         self.steps += 1
-        if n_sat:
-            self.saturation_count += n_sat
+        if sat.any():
+            self.saturation_count += int(np.count_nonzero(sat))
             self.saturated_steps += 1
-        return ControlOutput(tau, K.copy(), D.copy(), np.array(ff), cost, np.array(tau_m), q_d, sat, raw)
+        return ControlOutput(tau, K, D, ff, cost, tau_m, q_d, sat, raw)
 
     def counters(self) -> dict[str, int]:
         """Target-filter counters plus ``saturated`` (joint entries) and ``saturated_steps``."""

@@ -58,6 +58,8 @@ class FixedImpedanceController(Controller):
         self.stiffness = per_joint(k0 if stiffness is None else stiffness, self.nv, "stiffness")
         self.damping = per_joint(d0 if damping is None else damping, self.nv, "damping")
         self._zero_ff = np.zeros(self.nv)
+        for arr in (self.stiffness, self.damping, self._zero_ff):
+            arr.setflags(write=False)  # shared with every ControlOutput
 
     def _gains(self, e, e_dot, eps, dt, M):
         return self.stiffness, self.damping, self._zero_ff

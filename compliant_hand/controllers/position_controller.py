@@ -74,6 +74,8 @@ class PositionController(Controller):
         self.kp = per_joint(k if kp is None else kp, self.nv, "kp")
         self.kv = per_joint(d if kv is None else kv, self.nv, "kv")
         self._zero_ff = np.zeros(self.nv)
+        for arr in (self.kp, self.kv, self._zero_ff):
+            arr.setflags(write=False)  # shared with every ControlOutput
 
     def _gains(self, e, e_dot, eps, dt, M):
         return self.kp, self.kv, self._zero_ff

@@ -81,6 +81,8 @@ class TargetFilter:
             raise InvalidParameterError(f"stale_after must be > 0 [s] or None, got {stale_after!r}")
         self.stale_after = None if stale_after is None else float(stale_after)
         self._target: np.ndarray | None = None
+        self._step_dt = None
+        self._zeros = np.zeros(self.nv)
         self.reset()
 
     def reset(self, q0: npt.ArrayLike | None = None) -> None:
@@ -125,25 +127,27 @@ class TargetFilter:
             raise InvalidStateError(f"q_des must have shape ({self.nv},), got shape {raw.shape}")
         c = self._counts
         c["steps"] += 1
-        finite = np.isfinite(raw)
-        all_finite = bool(finite.all())
-        if self._valid is None:  # first target ever: initialise from it (non-finite -> limits' midpoint or 0)
-            start = np.where(np.isfinite(self.lower + self.upper), 0.5 * (self.lower + self.upper), 0.0)
-            self._valid = np.clip(start, self.lower, self.upper)
+        all_finite = bool(np.isfinite(raw).all())
+        if self._valid is None:  # first target without reset: start from the limits' midpoint (or 0)
+            mid = 0.5 * (self.lower + self.upper)
+            self._valid = np.clip(np.where(np.isfinite(mid), mid, 0.0), self.lower, self.upper)
             self._target = None
         if all_finite:
-            valid = raw.copy()
+            valid = raw
         else:
+            finite = np.isfinite(raw)
             c["nonfinite"] += int(self.nv - np.count_nonzero(finite))
             valid = np.where(finite, raw, self._valid)
-        clipped = np.clip(valid, self.lower, self.upper)
+        clipped = np.maximum(valid, self.lower)
+        np.minimum(clipped, self.upper, out=clipped)  # a new array: never aliases the caller's
         n_clip = int(np.count_nonzero(clipped != valid))
         if n_clip:
             c["clipped"] += n_clip
         self._valid = clipped
         # staleness watchdog
         if fresh is None:
-            fresh = all_finite and (self._raw_last is None or not np.array_equal(raw, self._raw_last))
+            last = self._raw_last
+            fresh = all_finite and (last is None or bool((raw != last).any()))
         if all_finite:
             self._raw_last = raw.copy()
         if fresh:
@@ -158,17 +162,20 @@ class TargetFilter:
         if self.stale:
             c["stale_steps"] += 1
         # rate limit from the previous filtered target
-        if self._target is None:
+        prev = self._target
+        if prev is None or not self._rate_limited:
             out = clipped
-        elif self._rate_limited:
-            step = self.max_velocity * dt
-            prev = self._target
-            out = np.clip(clipped, prev - step, prev + step)
+        else:
+            if dt != self._step_dt:
+                self._step = self.max_velocity * dt
+                self._step_dt = dt
+            lo = prev - self._step
+            out = np.maximum(clipped, lo)
+            np.add(prev, self._step, out=lo)
+            np.minimum(out, lo, out=out)
             n_rate = int(np.count_nonzero(out != clipped))
             if n_rate:
                 c["rate_limited"] += n_rate
-        else:
-            out = clipped
         self._target = out
         return out.copy()
 
