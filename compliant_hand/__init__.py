@@ -13,11 +13,27 @@ from compliant_hand.exceptions import (
     UnknownNameError,
 )
 from compliant_hand.hand_model import HandModel
+from compliant_hand.controllers import (
+    AdaptiveImpedanceController,
+    ControlOutput,
+    Controller,
+    FixedImpedanceController,
+    PositionController,
+    TargetFilter,
+    make_controller,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "AdaptiveImpedanceController",
     "CompliantHandError",
+    "ControlOutput",
+    "Controller",
+    "FixedImpedanceController",
+    "PositionController",
+    "TargetFilter",
+    "make_controller",
     "HandModel",
     "InvalidParameterError",
     "InvalidStateError",

@@ -201,10 +201,17 @@ def build_scene(
     frame = scene.worldbody.add_frame()
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # an empty prefix keeps the hand's joint names as they are
-        scene.attach(hand_spec, frame=frame, prefix="")
-        try:
-            return scene.compile()
-        except ValueError as exc:
-            raise ModelLoadError(f"task scene does not compile with the hand: {exc}") from None
+    # An empty prefix keeps the hand's joint names as they are; MuJoCo warns (in Python and
+    # from C) that such a model may not round-trip through XML, which we never do.
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: None if "empty prefix" in msg else print(f"MuJoCo warning: {msg}"))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            scene.attach(hand_spec, frame=frame, prefix="")
+            try:
+                return scene.compile()
+            except ValueError as exc:
+                raise ModelLoadError(f"task scene does not compile with the hand: {exc}") from None
+    finally:
+        mujoco.set_mju_user_warning(previous)
