@@ -44,7 +44,7 @@ def main() -> None:
         ctrl.reset(qs[0])
         i = [0]
 
-        def step():
+        def step(ctrl=ctrl, i=i):
             k = i[0] = (i[0] + 1) & 63
             ctrl.compute(qs[k], vs[k], q_des, dt)
 

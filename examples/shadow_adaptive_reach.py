@@ -27,7 +27,9 @@ def target_pose(hand: HandModel) -> np.ndarray:
 
 
 def main(argv=None) -> float:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--headless", action="store_true", help="no viewer (the default; kept for symmetry)")
     parser.add_argument("--steps", type=int, default=3000, help="control steps at 1 kHz")
     args = parser.parse_args(argv)
@@ -46,8 +48,11 @@ def main(argv=None) -> float:
 
     err = np.abs(state.q - q_target)
     worst = int(np.argmax(err))
-    print(f"t={state.t:.3f} s  max |q - q_target| = {err.max():.4f} rad ({hand.joint_names[worst]}), "
-          f"mean = {err.mean():.4f} rad, J_e = {out.cost:.3e} J, saturated steps = {ctrl.counters()['saturated_steps']}")
+    print(
+        f"t={state.t:.3f} s  max |q - q_target| = {err.max():.4f} rad ({hand.joint_names[worst]}), "
+        f"mean = {err.mean():.4f} rad, J_e = {out.cost:.3e} J, "
+        f"saturated steps = {ctrl.counters()['saturated_steps']}"
+    )
     return float(err.max())
 
 

@@ -47,7 +47,9 @@ def test_one_update_step_equals_closed_form_every_term():
     # concrete number for one entry: θ_k[0,1] = 0.1 + 0.01 (10·0.1·0.2·0.5 − 0.4·0.1)
     assert new[0, 0, 1] == pytest.approx(0.1 + 0.01 * (0.1 - 0.04))
     # without forgetting: the seed's laws
-    np.testing.assert_allclose(ad.update_step(theta, e, ed, eps, g, Q, dt), theta + dt * ad.update_rates(e, ed, eps, g, Q))
+    np.testing.assert_allclose(
+        ad.update_step(theta, e, ed, eps, g, Q, dt), theta + dt * ad.update_rates(e, ed, eps, g, Q)
+    )
     # projection onto the box
     lo = np.array([0.0, 0.0, -0.5])[:, None, None]
     hi = np.array([0.3, 0.9, 0.5])[:, None, None]
@@ -61,9 +63,22 @@ def test_controller_update_matches_closed_form(pendulum):
     """The controller's first compute() applies exactly one Euler step of the laws."""
     N, tau_s, dt, pi = 4, 0.5, 0.002, 6.0
     ctrl = AdaptiveImpedanceController(
-        pendulum, n_basis=N, tau_s=tau_s, pi=pi, q_k=[30.0, 40.0], q_d=[3.0, 4.0], q_v=[50.0, 60.0],
-        stiffness0=[100.0, 20.0], damping0=[5.0, 1.0], feedforward0=[0.1, -0.2], forgetting=True,
-        forgetting_a=0.7, forgetting_b=2.0, bounds=False, tau_model="none", max_target_velocity=np.inf,
+        pendulum,
+        n_basis=N,
+        tau_s=tau_s,
+        pi=pi,
+        q_k=[30.0, 40.0],
+        q_d=[3.0, 4.0],
+        q_v=[50.0, 60.0],
+        stiffness0=[100.0, 20.0],
+        damping0=[5.0, 1.0],
+        feedforward0=[0.1, -0.2],
+        forgetting=True,
+        forgetting_a=0.7,
+        forgetting_b=2.0,
+        bounds=False,
+        tau_model="none",
+        max_target_velocity=np.inf,
     )
     q0 = np.array([0.3, -0.2])
     ctrl.reset(q0)
@@ -91,8 +106,17 @@ def test_controller_update_matches_closed_form(pendulum):
 
 def test_inertia_normalised_rate_formula(pendulum):
     ctrl = AdaptiveImpedanceController(
-        pendulum, inertia_normalised=True, forgetting=False, bounds=False, tau_model="none",
-        freeze_phase=True, n_basis=1, q_k=0.0, q_d=0.0, q_v=[2.0, 3.0], max_target_velocity=np.inf,
+        pendulum,
+        inertia_normalised=True,
+        forgetting=False,
+        bounds=False,
+        tau_model="none",
+        freeze_phase=True,
+        n_basis=1,
+        q_k=0.0,
+        q_d=0.0,
+        q_v=[2.0, 3.0],
+        max_target_velocity=np.inf,
     )
     q0 = np.zeros(2)
     ctrl.reset(q0)
@@ -146,8 +170,16 @@ def _persistent(ctrl, steps, e=0.1):
 
 def test_persistent_error_grows_stiffness_forgetting_bounds_it(pendulum):
     common = dict(
-        tau_model="none", freeze_phase=True, n_basis=3, q_k=1e4, q_d=0.0, q_v=0.0, stiffness0=10.0,
-        damping0=1.0, max_target_velocity=np.inf, pi=10.0,
+        tau_model="none",
+        freeze_phase=True,
+        n_basis=3,
+        q_k=1e4,
+        q_d=0.0,
+        q_v=0.0,
+        stiffness0=10.0,
+        damping0=1.0,
+        max_target_velocity=np.inf,
+        pi=10.0,
     )
     seed = AdaptiveImpedanceController(pendulum, forgetting=False, bounds=False, **common)
     k = _persistent(seed, 2000)
@@ -156,7 +188,9 @@ def test_persistent_error_grows_stiffness_forgetting_bounds_it(pendulum):
     g = seed.basis.g
     np.testing.assert_allclose(k[-1], 10.0 + 2.0 * 1e4 * 10.0 * 0.01 * (g @ g), rtol=1e-9)
     a, b = 5.0, 1.0
-    fg = AdaptiveImpedanceController(pendulum, forgetting=True, forgetting_a=a, forgetting_b=b, bounds=False, **common)
+    fg = AdaptiveImpedanceController(
+        pendulum, forgetting=True, forgetting_a=a, forgetting_b=b, bounds=False, **common
+    )
     k = _persistent(fg, 6000)
     eps = np.full(2, 1.0)  # π e = 10·0.1
     gamma = a / (1 + b * eps @ eps)

@@ -11,8 +11,8 @@ from compliant_hand.controllers import (
     CONTROLLERS,
     PRESETS,
     AdaptiveImpedanceController,
-    ControlOutput,
     Controller,
+    ControlOutput,
     FixedImpedanceController,
     PositionController,
     from_config,
@@ -53,9 +53,17 @@ def rollout(sim, ctrl, q0, q_des, seconds):
 # ---------------------------------------------------------------------- equivalence with baseline (b)
 @pytest.mark.parametrize("tau_model", ["none", "gravity", "reference_dynamics"])
 def test_adaptive_with_zero_Q_is_bit_identical_to_fixed(pendulum, plant, tau_model):
-    fixed = FixedImpedanceController(pendulum, tau_model=tau_model, stiffness=[80.0, 15.0], damping=[4.0, 0.6])
+    fixed = FixedImpedanceController(
+        pendulum, tau_model=tau_model, stiffness=[80.0, 15.0], damping=[4.0, 0.6]
+    )
     adaptive = AdaptiveImpedanceController(
-        pendulum, tau_model=tau_model, stiffness0=[80.0, 15.0], damping0=[4.0, 0.6], q_k=0.0, q_d=0.0, q_v=0.0,
+        pendulum,
+        tau_model=tau_model,
+        stiffness0=[80.0, 15.0],
+        damping0=[4.0, 0.6],
+        q_k=0.0,
+        q_d=0.0,
+        q_v=0.0,
         forgetting=False,
     )
     q0 = np.array([0.2, -0.1])
@@ -118,8 +126,9 @@ def test_position_servo_is_stiff_and_tracks(pendulum, plant):
 def test_reference_dynamics_matches_pinocchio(pendulum, shadow):
     rng = np.random.default_rng(3)
     for hand in (pendulum, shadow):
-        ctrl = FixedImpedanceController(hand, tau_model="reference_dynamics", max_target_velocity=np.inf,
-                                        clip_targets=False, pi=7.0)
+        ctrl = FixedImpedanceController(
+            hand, tau_model="reference_dynamics", max_target_velocity=np.inf, clip_targets=False, pi=7.0
+        )
         model = pin.Model(hand.model)
         data = model.createData()
         for _ in range(5):
@@ -146,7 +155,9 @@ def test_reference_dynamics_matches_pinocchio(pendulum, shadow):
 
 
 def test_gravity_term_and_torque_formula(pendulum):
-    ctrl = FixedImpedanceController(pendulum, stiffness=[50.0, 10.0], damping=[2.0, 0.5], max_target_velocity=np.inf)
+    ctrl = FixedImpedanceController(
+        pendulum, stiffness=[50.0, 10.0], damping=[2.0, 0.5], max_target_velocity=np.inf
+    )
     q, v, q_d = np.array([0.3, 0.2]), np.array([0.1, -0.4]), np.array([0.1, 0.25])
     ctrl.reset(q)
     out = ctrl.compute(q, v, q_d, DT)

@@ -5,7 +5,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from compliant_hand import HandModel
-from compliant_hand.controllers import AdaptiveImpedanceController, FixedImpedanceController, PositionController
+from compliant_hand.controllers import (
+    AdaptiveImpedanceController,
+    FixedImpedanceController,
+    PositionController,
+)
 
 HAND = HandModel.shadow_hand()
 NV = HAND.nv

@@ -15,7 +15,9 @@ from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
 
 
 def make_filter(**kw):
-    params = dict(lower=[-1.0, -1.0, 0.0], upper=[1.0, 1.0, 2.0], max_velocity=[10.0, np.inf, 1.0], stale_after=0.05)
+    params = dict(
+        lower=[-1.0, -1.0, 0.0], upper=[1.0, 1.0, 2.0], max_velocity=[10.0, np.inf, 1.0], stale_after=0.05
+    )
     params.update(kw)
     f = TargetFilter(3, **params)
     f.reset([0.0, 0.0, 0.5])
@@ -110,8 +112,11 @@ def pendulum():
 
 @pytest.mark.parametrize("cls", [AdaptiveImpedanceController, FixedImpedanceController, PositionController])
 def test_every_controller_saturates_at_effort_limit_and_counts(pendulum, cls):
-    ctrl = cls(pendulum, max_target_velocity=np.inf, stiffness0=1e4, bounds=False) if cls is AdaptiveImpedanceController \
+    ctrl = (
+        cls(pendulum, max_target_velocity=np.inf, stiffness0=1e4, bounds=False)
+        if cls is AdaptiveImpedanceController
         else cls(pendulum, max_target_velocity=np.inf)
+    )
     ctrl.reset(np.zeros(2))
     out = ctrl.compute(np.zeros(2), np.zeros(2), [2.5, -2.5], 0.001)
     np.testing.assert_array_equal(np.abs(out.tau), pendulum.effort_limit)

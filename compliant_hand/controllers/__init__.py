@@ -10,10 +10,19 @@ saturation) and return a :class:`ControlOutput`::
 
 from compliant_hand.controllers.adaptive_impedance_controller import AdaptiveImpedanceController
 from compliant_hand.controllers.basis import PhaseBasis, gaussian_basis
-from compliant_hand.controllers.controller import TAU_MODELS, ControlOutput, Controller
-from compliant_hand.controllers.fixed_impedance_controller import FixedImpedanceController, default_impedance_gains
+from compliant_hand.controllers.controller import TAU_MODELS, Controller, ControlOutput
+from compliant_hand.controllers.fixed_impedance_controller import (
+    FixedImpedanceController,
+    default_impedance_gains,
+)
 from compliant_hand.controllers.position_controller import PositionController
-from compliant_hand.controllers.registry import CONTROLLERS, PRESETS, allowed_parameters, from_config, make_controller
+from compliant_hand.controllers.registry import (
+    CONTROLLERS,
+    PRESETS,
+    allowed_parameters,
+    from_config,
+    make_controller,
+)
 from compliant_hand.controllers.safety import TargetFilter, saturate
 
 __all__ = [

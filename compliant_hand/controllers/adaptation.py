@@ -71,7 +71,11 @@ def update_step(
 
     Args:
         theta: stacked parameters (3, nv, N): θ_k [N m/rad], θ_d [N m s/rad], θ_v [N m].
-        e, e_dot, eps, g, Q: see :func:`update_rates`.
+        e: joint error (nv,) [rad].
+        e_dot: joint velocity error (nv,) [rad/s].
+        eps: sliding error (nv,) [rad/s].
+        g: basis vector (N,).
+        Q: gains (3, nv), see :func:`update_rates`.
         dt: step [s].
         gamma: forgetting factor γ(ε) [1/s] (0: the seed's laws).
     """
@@ -80,7 +84,9 @@ def update_step(
     return out
 
 
-def project(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+def project(
+    theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
     """Euclidean projection of ``theta`` onto the box ``[lower, upper]`` (broadcast, e.g. (3, nv, 1)).
 
     Because ``g ≥ 0`` and ``Σ g = 1``, every profile ``θᵀ g`` is a convex combination of

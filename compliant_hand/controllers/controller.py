@@ -25,7 +25,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from compliant_hand.controllers.safety import TargetFilter, saturate
+from compliant_hand.controllers.safety import TargetFilter
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError, UnknownNameError
 from compliant_hand.hand_model import HandModel
 
@@ -62,7 +62,9 @@ class ControlOutput(NamedTuple):
     tau_unsaturated: np.ndarray
 
 
-def per_joint(value: npt.ArrayLike, nv: int, name: str, *, nonneg: bool = True, allow_inf: bool = False) -> np.ndarray:
+def per_joint(
+    value: npt.ArrayLike, nv: int, name: str, *, nonneg: bool = True, allow_inf: bool = False
+) -> np.ndarray:
     """A scalar or (nv,) parameter as a float64 (nv,) array, validated.
 
     Raises:
@@ -73,7 +75,9 @@ def per_joint(value: npt.ArrayLike, nv: int, name: str, *, nonneg: bool = True, 
     try:
         arr = np.broadcast_to(arr, (nv,)).copy()
     except ValueError:
-        raise InvalidParameterError(f"{name} must be a scalar or an array of shape ({nv},), got shape {arr.shape}") from None
+        raise InvalidParameterError(
+            f"{name} must be a scalar or an array of shape ({nv},), got shape {arr.shape}"
+        ) from None
     if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
         raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
     if nonneg and (arr < 0).any():
@@ -100,7 +104,9 @@ def inertia_diagonal(hand: HandModel) -> np.ndarray:
     return best
 
 
-def pd_gains(m: np.ndarray, bandwidth_hz: float | np.ndarray, damping_ratio: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def pd_gains(
+    m: np.ndarray, bandwidth_hz: float | np.ndarray, damping_ratio: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Per-joint PD gains for a decoupled second-order servo of inertia ``m``.
 
     ``ω = 2π·bandwidth``, ``K = m ω²`` [N m/rad], ``D = 2 ζ ω m`` [N m s/rad]: each joint
@@ -156,7 +162,9 @@ class Controller(ABC):
         self.effort_limit = per_joint(limit, nv, "effort_limit", allow_inf=True)
         if not (self.effort_limit > 0).all():
             bad = [hand.joint_names[i] for i in np.flatnonzero(~(self.effort_limit > 0))]
-            raise InvalidParameterError(f"effort limits must be > 0 [N m]; joints {bad} have none: pass effort_limit=")
+            raise InvalidParameterError(
+                f"effort limits must be > 0 [N m]; joints {bad} have none: pass effort_limit="
+            )
         vmax = hand.velocity_limit if max_target_velocity is None else max_target_velocity
         self.clip_targets = bool(clip_targets)
         self.target_filter = TargetFilter(
@@ -253,7 +261,8 @@ class Controller(ABC):
         raw = tau_m - ff
         raw -= K * e
         raw -= D * e_dot
-        if not math.isfinite(raw.dot(self._zeros)):  # raw·0 is NaN iff an entry is non-finite  # cannot happen with finite inputs and parameters; never emit it
+        # raw·0 is NaN iff an entry is non-finite; cannot happen with finite inputs, never emit it
+        if not math.isfinite(raw.dot(self._zeros)):
             raise InvalidStateError(f"{self.name} controller produced a non-finite torque at q={q.tolist()}")
         tau = np.minimum(raw, self.effort_limit)
         np.maximum(tau, self._neg_limit, out=tau)

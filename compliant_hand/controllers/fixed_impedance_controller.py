@@ -12,8 +12,9 @@ from compliant_hand.hand_model import HandModel
 DEFAULT_IMPEDANCE_BANDWIDTH_HZ = 5.0
 
 
-def default_impedance_gains(hand: HandModel, bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
-                            damping_ratio: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def default_impedance_gains(
+    hand: HandModel, bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ, damping_ratio: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Compliant default gains: ``K = m ω²``, ``D = 2 ζ ω m`` with m the largest M_ii.
 
     For the Shadow hand at 5 Hz a distal phalanx (m ≈ 2.0e-4 kg m², armature included)

@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from compliant_hand.controllers.controller import DEFAULT_CONTROL_DT, Controller, inertia_diagonal, pd_gains, per_joint
+from compliant_hand.controllers.controller import (
+    DEFAULT_CONTROL_DT,
+    Controller,
+    inertia_diagonal,
+    pd_gains,
+    per_joint,
+)
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model import HandModel
 

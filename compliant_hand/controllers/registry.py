@@ -99,7 +99,9 @@ def from_config(name: str, hand: HandModel, mapping: Mapping[str, Any] | None) -
     if mapping is None:
         mapping = {}
     if not isinstance(mapping, Mapping):
-        raise InvalidParameterError(f"controller configuration must be a mapping, got {type(mapping).__name__}")
+        raise InvalidParameterError(
+            f"controller configuration must be a mapping, got {type(mapping).__name__}"
+        )
     bad = [k for k in mapping if not isinstance(k, str)]
     if bad:
         raise InvalidParameterError(f"controller configuration keys must be strings, got {bad[0]!r}")

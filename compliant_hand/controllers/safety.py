@@ -26,7 +26,9 @@ def _per_joint(value: npt.ArrayLike | None, nv: int, name: str, default: np.ndar
     try:
         arr = np.broadcast_to(arr, (nv,)).copy()
     except ValueError:
-        raise InvalidParameterError(f"{name} must be a scalar or an array of shape ({nv},), got shape {arr.shape}") from None
+        raise InvalidParameterError(
+            f"{name} must be a scalar or an array of shape ({nv},), got shape {arr.shape}"
+        ) from None
     if np.isnan(arr).any():
         raise InvalidParameterError(f"{name} must not contain NaN")
     return arr
@@ -57,7 +59,15 @@ class TargetFilter:
     replaced by 0).
     """
 
-    COUNTERS = ("steps", "nonfinite", "clipped", "rate_limited", "stale_steps", "stale_events", "nonfinite_velocity")
+    COUNTERS = (
+        "steps",
+        "nonfinite",
+        "clipped",
+        "rate_limited",
+        "stale_steps",
+        "stale_events",
+        "nonfinite_velocity",
+    )
 
     def __init__(
         self,
