@@ -1,0 +1,136 @@
+"""``TeachNetTargetSource``: the seed's Algorithm 1 as a target source (image-driven q_d).
+
+Contract (what a scenario can rely on)
+--------------------------------------
+* ``src = TeachNetTargetSource(checkpoint=SHIPPED, hand=HandModel.shadow_hand())``
+  loads the safetensors checkpoint (never pickle) and checks its joint names against
+  ``hand`` (by name) and its preprocessing against this package's; mismatch ->
+  :class:`~compliant_hand.vision.teachnet.CheckpointMismatchError`.
+* ``src.reset()`` forgets the held frame (call it at the start of every episode).
+* ``src.target(x, t)`` with ``t`` the episode time [s] (non-decreasing between resets)
+  and ``x`` the demonstrator's hand, either the 20 human joint angles of
+  :mod:`~compliant_hand.vision.human_hand` (shape (20,)) or 21 keypoints (21, 3) in the
+  human hand frame [m]. A new camera frame is taken when ``t`` reaches the next tick of
+  the camera clock (``rate`` Hz, default 30): the *human* hand model is rendered from the
+  fixed operating camera (with sensor noise), preprocessed, and the human branch of
+  TeachNet predicts the 22 finger joints. Between ticks the last frame's result is held
+  (no rendering, no inference), exactly like a 30 Hz camera feeding a 1 kHz controller.
+* Return value: ``np.ndarray`` (hand.nq,) in **HandModel joint order**, wrist joints
+  (``*WRJ*``) held at 0, finger joints mapped from TeachNet's order BY NAME; values are
+  the raw network output [rad] (NOT clipped: the caller's TargetFilter clips to the
+  limits and reports it). ``None`` when the frame has no hand in range, or the network
+  output is non-finite: the caller's TargetFilter must treat it as a missing frame and
+  hold the last target. ``target`` never raises for a missing hand; it raises
+  ``InvalidStateError`` for input of the wrong shape / non-finite values, or ``t`` going
+  backwards without ``reset()``.
+* ``src.target_from_depth(depth)`` does one camera frame from a real depth image
+  [m, float32/float64, 2-D] (same return convention, no clock).
+* Counters: ``frames`` (camera frames processed), ``no_hand`` (frames that gave None),
+  ``last_image`` (the last 100x100 network input or None), ``last_latency_s``.
+* J1/J2: predicted separately; a J0-coupled plant commands J1 + J2.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
+from compliant_hand.vision import TEACHNET_JOINTS
+
+
+class TeachNetTargetSource:
+    """Human hand -> rendered depth at camera rate -> TeachNet -> q_d (see module doc)."""
+
+    name = "teachnet"
+
+    def __init__(self, checkpoint: str | Path | None = None, hand=None, *, rate: float = 30.0, camera=None,
+                 shape=None, noise: bool = True, seed: int = 0, threads: int = 2):
+        import torch
+
+        from compliant_hand.hand_model import HandModel
+        from compliant_hand.vision import human_hand as hh
+        from compliant_hand.vision import render as R
+        from compliant_hand.vision.teachnet import SHIPPED, load_checkpoint
+
+        if not rate > 0:
+            raise InvalidParameterError(f"rate must be > 0 Hz, got {rate}")
+        torch.set_num_threads(max(1, min(int(threads), 2)))
+        self._torch, self._hh, self._R = torch, hh, R
+        self.hand = hand if hand is not None else HandModel.shadow_hand()
+        self.checkpoint = Path(checkpoint) if checkpoint is not None else SHIPPED
+        self.net, self.meta = load_checkpoint(self.checkpoint, hand=self.hand)
+        self.index = np.array([self.hand.joint_index(n) for n in TEACHNET_JOINTS])
+        self.rate = float(rate)
+        self.camera = camera if camera is not None else R.Camera()
+        self.shape = shape if shape is not None else hh.HandShape.average()
+        self.noise = bool(noise)
+        self.seed = int(seed)
+        self._renderer = None
+        self.reset()
+
+    def reset(self) -> None:
+        self._rng = np.random.default_rng(self.seed)
+        self._next_tick = 0  # index of the next camera frame
+        self._last_t = -np.inf
+        self._held: np.ndarray | None = None
+        self.frames = 0
+        self.no_hand = 0
+        self.last_image = None
+        self.last_latency_s = 0.0
+
+    def _keypoints(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if x.shape == (self._hh.N_POSE,):
+            return self._hh.keypoints(self.shape, self._hh.check_pose(x))
+        if x.shape == (self._hh.N_KEYPOINTS, 3):
+            return self._hh.validate_keypoints(x)
+        raise InvalidStateError(
+            f"demonstrator input must be {self._hh.N_POSE} human joint angles or (21, 3) keypoints, got shape {x.shape}"
+        )
+
+    def _infer(self, image: np.ndarray | None) -> np.ndarray | None:
+        self.frames += 1
+        self.last_image = image
+        if image is None:
+            self.no_hand += 1
+            return None
+        with self._torch.no_grad():
+            q22 = self.net(self._torch.from_numpy(image)[None, None]).numpy()[0]
+        if not np.all(np.isfinite(q22)):
+            self.no_hand += 1
+            return None
+        q = np.zeros(self.hand.nq)
+        q[self.index] = q22
+        return q
+
+    def target_from_depth(self, depth: np.ndarray) -> np.ndarray | None:
+        """One frame from a depth image [m]; None if no hand is in range."""
+        t0 = time.perf_counter()
+        out = self._infer(self._R.preprocess(depth))
+        self.last_latency_s = time.perf_counter() - t0
+        return out
+
+    def target(self, x, t: float) -> np.ndarray | None:
+        """q_d (hand.nq,) or None; a new camera frame only at the 30 Hz ticks."""
+        t = float(t)
+        if not np.isfinite(t):
+            raise InvalidStateError(f"t must be finite, got {t}")
+        if t < self._last_t:
+            raise InvalidStateError(f"t went backwards ({t} < {self._last_t}); call reset() for a new episode")
+        self._last_t = t
+        if t + 1e-12 >= self._next_tick / self.rate:
+            kp = self._keypoints(x)
+            t0 = time.perf_counter()
+            if self._renderer is None:
+                self._renderer = self._R.HumanRenderer()
+            self._renderer.set_shape(self.shape)
+            depth = self._renderer.render(kp, self.camera)
+            if self.noise:
+                depth = self._R.add_sensor_noise(depth, self._rng)
+            self._held = self._infer(self._R.preprocess(depth))
+            self.last_latency_s = time.perf_counter() - t0
+            self._next_tick = int(np.floor(t * self.rate + 1e-9)) + 1
+        return None if self._held is None else self._held.copy()
