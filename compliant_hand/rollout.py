@@ -9,9 +9,10 @@ Forces and torques are tracked every step; the time series are logged every
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -21,6 +22,50 @@ from compliant_hand.io import atomic_save_npz, load_npz
 from compliant_hand.scenarios.task import Task
 
 LOG_EVERY = 10  # control steps between logged samples
+
+
+class EpisodeHook(Protocol):
+    """Something that alters one stage of the loop (a fault, a disturbance).
+
+    Every method has a pass-through default in :class:`PassThrough`; a hook overrides the
+    stages it changes. Hooks compose in order (the first one sees the clean signal).
+    """
+
+    def reset(self, seed: int) -> None:
+        """Start an episode (draw the random parameters)."""
+
+    def target(self, t: float, q_des: np.ndarray) -> np.ndarray:
+        """Alter the target the controller receives (nv,) [rad]; may return NaN entries."""
+
+    def sense(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Alter the joint state the controller measures."""
+
+    def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
+        """Alter the torque that reaches the plant (nv,) [N m]."""
+
+    def params(self) -> dict[str, Any]:
+        """JSON-serialisable description, written into the result files."""
+
+
+class PassThrough:
+    """Base class for hooks: every stage passes its input through unchanged."""
+
+    name = "none"
+
+    def reset(self, seed: int) -> None:  # noqa: D102
+        pass
+
+    def target(self, t: float, q_des: np.ndarray) -> np.ndarray:  # noqa: D102
+        return q_des
+
+    def sense(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
+        return q, v
+
+    def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:  # noqa: D102
+        return tau
+
+    def params(self) -> dict[str, Any]:  # noqa: D102
+        return {"name": self.name}
 
 
 @dataclass
@@ -44,19 +89,35 @@ class EpisodeLog:
         return cls(arrays, header["meta"], header["metrics"])
 
 
-def run_episode(task: Task, controller: Controller, seed: int, *, log_every: int = LOG_EVERY) -> EpisodeLog:
+def run_episode(
+    task: Task,
+    controller: Controller,
+    seed: int,
+    *,
+    log_every: int = LOG_EVERY,
+    hooks: Sequence[EpisodeHook] = (),
+    target_source: Any = None,
+) -> EpisodeLog:
     """Run one episode of ``task`` with ``controller``; deterministic for a given seed.
 
     Args:
         task: the compiled scenario (reset here).
         controller: any :class:`~compliant_hand.controllers.Controller` built for ``task.hand``.
-        seed: seeds the TeachNet-like perturbation (bias and noise).
+        seed: seeds the TeachNet-like perturbation (bias and noise) and the hooks.
         log_every: control steps between logged samples.
+        hooks: faults or disturbances applied to the target, the sensed state and the
+            torque, in order (see :class:`EpisodeHook`); each hook is reset with ``seed``.
+        target_source: callable ``t -> q_des`` replacing the scripted TeachNet-like stream
+            (e.g. the TeachNet image pipeline); it must have ``reset()`` if stateful.
     """
     spec, sim, hand = task.spec, task.sim, task.hand
     task.reset()
     controller.reset(task.q0)
-    targets = task.teleop_targets(seed)
+    targets = task.teleop_targets(seed) if target_source is None else target_source
+    if hasattr(targets, "reset") and target_source is not None:
+        targets.reset()
+    for k, hook in enumerate(hooks):
+        hook.reset(seed * 1000 + k)
     dt = sim.timestep
     n_steps = int(round(spec.duration / dt))
     effort = hand.effort_limit
@@ -75,7 +136,12 @@ def run_episode(task: Task, controller: Controller, seed: int, *, log_every: int
         t = k * dt
         task.apply_events(t)
         state = sim.state()
-        out = controller.compute(state.q, state.v, targets(t), dt)
+        q_des = targets(t)
+        q_meas, v_meas = state.q, state.v
+        for hook in hooks:
+            q_des = hook.target(t, q_des)
+            q_meas, v_meas = hook.sense(t, q_meas, v_meas)
+        out = controller.compute(q_meas, v_meas, q_des, dt)
         tau = out.tau
         if not np.isfinite(tau).all():
             nonfinite += 1
@@ -83,6 +149,8 @@ def run_episode(task: Task, controller: Controller, seed: int, *, log_every: int
             out_of_limit += 1
         saturated_steps += int(out.saturated.any())
         peak_tau = max(peak_tau, float(np.max(np.abs(tau))))
+        for hook in hooks:
+            tau = hook.actuate(t, tau)
         sim.step(tau)
         contacts = task.hand_object_contacts()
         all_forces.extend(c[3] for c in contacts)
@@ -121,7 +189,8 @@ def run_episode(task: Task, controller: Controller, seed: int, *, log_every: int
         "controller": controller.name,
         "controller_params": controller.params(),
         "seed": int(seed),
-        "source": "scripted",
+        "source": getattr(target_source, "name", "scripted") if target_source is not None else "scripted",
+        "hooks": [h.params() for h in hooks],
         "coupling": task.coupling,
         "timestep": dt,
         "log_every": log_every,
