@@ -46,6 +46,7 @@ def _register_info(sub) -> None:
 # Modules that may add subcommands: (module, human-readable extra it needs).
 PLUGINS: tuple[tuple[str, str], ...] = (
     ("compliant_hand.experiment_cli", ""),
+    ("compliant_hand.faults_cli", ""),
     ("compliant_hand.vision.cli", "vision"),
     ("compliant_hand.viz.cli", "viz"),
 )
