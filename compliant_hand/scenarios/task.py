@@ -42,6 +42,7 @@ class Task:
         self.hand_body_ids = np.array(sorted(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in hand_bodies))
         self._is_hand_body = np.zeros(model.nbody, dtype=bool)
         self._is_hand_body[self.hand_body_ids] = True
+        self._wrench = np.zeros(6)
         self._support_geoms = {}
         for event in spec.events:
             body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, event.remove_support)
@@ -118,19 +119,21 @@ class Task:
             world force on the hand body (3,)).
         """
         model, data = self.sim.model, self.sim.data
+        if data.ncon == 0:
+            return []
+        contact = data.contact
+        bodies = model.geom_bodyid[contact.geom]  # (ncon, 2)
+        is_hand = self._is_hand_body[bodies]
+        selected = np.flatnonzero((is_hand[:, 0] != is_hand[:, 1]) & (contact.efc_address >= 0))
         out = []
-        wrench = np.zeros(6)
-        for i in range(data.ncon):
-            con = data.contact[i]
-            if con.efc_address < 0:
-                continue
-            b1, b2 = model.geom_bodyid[con.geom1], model.geom_bodyid[con.geom2]
-            h1, h2 = self._is_hand_body[b1], self._is_hand_body[b2]
-            if h1 == h2:
-                continue
-            mujoco.mj_contactForce(model, data, i, wrench)
-            force = con.frame.reshape(3, 3).T @ wrench[:3]  # on geom2 from geom1, world frame
-            hand_body, other = (b1, b2) if h1 else (b2, b1)
-            on_hand = -force if h1 else force
-            out.append((int(hand_body), int(other), con.pos.copy(), float(wrench[0]), on_hand))
+        wrench = self._wrench
+        for i in selected:
+            mujoco.mj_contactForce(model, data, int(i), wrench)
+            frame = contact.frame[i].reshape(3, 3)
+            force = frame.T @ wrench[:3]  # on geom2 from geom1, world frame
+            b1, b2 = bodies[i]
+            if is_hand[i, 0]:
+                out.append((int(b1), int(b2), contact.pos[i].copy(), float(wrench[0]), -force))
+            else:
+                out.append((int(b2), int(b1), contact.pos[i].copy(), float(wrench[0]), force))
         return out
