@@ -95,6 +95,8 @@ class AdaptiveImpedanceController(Controller):
         stiffness0: initial θ_k [N m/rad]: scalar, (nv,) (same weight for every basis
             function) or (nv, N); default ``m ω₀²``.
         damping0: initial θ_d [N m s/rad], same shapes; default ``2 ω₀ m``.
+        bandwidth_hz: ω₀/2π of the default initial weights [Hz] (default 5, as the fixed
+            baseline's default; the task configs set it from the gain sweep).
         feedforward0: initial θ_v [N m], same shapes; default 0.
         q_k: Q_k per joint [N m rad⁻³] (scalar or (nv,)); default ``2e4·m_i``.
         q_d: Q_d per joint [N m s rad⁻³]; default ``100·m_i``.
@@ -132,6 +134,7 @@ class AdaptiveImpedanceController(Controller):
         *,
         stiffness0: float | npt.ArrayLike | None = None,
         damping0: float | npt.ArrayLike | None = None,
+        bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
         feedforward0: float | npt.ArrayLike | None = None,
         q_k: float | npt.ArrayLike | None = None,
         q_d: float | npt.ArrayLike | None = None,
@@ -164,7 +167,10 @@ class AdaptiveImpedanceController(Controller):
         N = self.basis.n_basis
         m = inertia_diagonal(hand)
         self.reference_inertia = m
-        k0, d0 = pd_gains(m, DEFAULT_IMPEDANCE_BANDWIDTH_HZ, 1.0)
+        if not bandwidth_hz > 0:
+            raise InvalidParameterError(f"bandwidth_hz must be > 0 Hz, got {bandwidth_hz!r}")
+        self.bandwidth_hz = float(bandwidth_hz)
+        k0, d0 = pd_gains(m, self.bandwidth_hz, 1.0)
         self._theta0 = np.stack(
             [
                 self._initial(stiffness0, k0, "stiffness0", N),
@@ -333,6 +339,7 @@ class AdaptiveImpedanceController(Controller):
 
     def _params(self) -> dict:
         p = {
+            "bandwidth_hz": self.bandwidth_hz,
             "stiffness0": self._theta0[0].tolist(),
             "damping0": self._theta0[1].tolist(),
             "feedforward0": self._theta0[2].tolist(),

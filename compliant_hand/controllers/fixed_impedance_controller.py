@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 
 from compliant_hand.controllers.controller import Controller, inertia_diagonal, pd_gains, per_joint
+from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model import HandModel
 
 #: Default closed-loop bandwidth of the impedance controllers [Hz] (ω = 2π·5 ≈ 31 rad/s).
@@ -50,12 +51,16 @@ class FixedImpedanceController(Controller):
         *,
         stiffness: float | npt.ArrayLike | None = None,
         damping: float | npt.ArrayLike | None = None,
+        bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
         tau_model: str = "gravity",
         **kwargs,
     ):
         super().__init__(hand, tau_model=tau_model, **kwargs)
+        if not bandwidth_hz > 0:
+            raise InvalidParameterError(f"bandwidth_hz must be > 0 Hz, got {bandwidth_hz!r}")
+        self.bandwidth_hz = float(bandwidth_hz)
         if stiffness is None or damping is None:
-            k0, d0 = default_impedance_gains(hand)
+            k0, d0 = default_impedance_gains(hand, self.bandwidth_hz)
         self.stiffness = per_joint(k0 if stiffness is None else stiffness, self.nv, "stiffness")
         self.damping = per_joint(d0 if damping is None else damping, self.nv, "damping")
         self._zero_ff = np.zeros(self.nv)
@@ -66,4 +71,8 @@ class FixedImpedanceController(Controller):
         return self.stiffness, self.damping, self._zero_ff
 
     def _params(self) -> dict:
-        return {"stiffness": self.stiffness.tolist(), "damping": self.damping.tolist()}
+        return {
+            "bandwidth_hz": self.bandwidth_hz,
+            "stiffness": self.stiffness.tolist(),
+            "damping": self.damping.tolist(),
+        }
