@@ -1,0 +1,375 @@
+"""``compliant-hand faults``: the fault-injection campaign (fault × controller × task × trials).
+
+Every run is written atomically to ``DIR/runs/FAULT/TASK/CONTROLLER/seed_S.json`` (its
+metrics, the fault's parameters, the controller's parameters summary and the gain check);
+a rerun skips runs whose file exists, so a killed campaign resumes without redoing work.
+``DIR/faults.json`` and ``DIR/faults.md`` are rebuilt from the run files at the end.
+
+Example::
+
+    compliant-hand faults --tasks all --controllers adaptive,fixed,position --trials 2 --out out/faults
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from compliant_hand.exceptions import CompliantHandError, InvalidParameterError
+
+_TASK_CACHE: dict[str, Any] = {}
+TASK_METRIC = {
+    "hold": "hold_time",
+    "door": "door_angle_max",
+    "cap": "cap_angle_max",
+    "touch": "contact_dispersion",
+}
+GAIN_TOLERANCE = 1e-9  # relative slack on the stiffness bound (rounding in θᵀg)
+
+
+def run_path(out: Path, fault: str, task: str, controller: str, seed: int) -> Path:
+    """Where one run's result lives."""
+    return Path(out) / "runs" / fault / task / controller / f"seed_{seed}.json"
+
+
+def _gain_check(ctrl, log) -> dict[str, Any]:
+    """Max K_s over the episode against the controller's bound (adaptive controllers only)."""
+    k_max = getattr(ctrl, "k_max", None)
+    if k_max is None or not hasattr(ctrl, "theta"):
+        return {"gains_bounded": None, "max_stiffness": float(np.max(log.arrays["stiffness"], initial=0.0))}
+    stiff = np.asarray(log.arrays["stiffness"], dtype=float)
+    theta = ctrl.theta
+    per_joint = np.max(stiff, axis=0) if stiff.size else np.zeros(ctrl.nv)
+    finite = bool(np.isfinite(stiff).all() and np.isfinite(theta).all())
+    within = bool((per_joint <= k_max * (1 + GAIN_TOLERANCE) + 1e-12).all())
+    worst = int(np.argmax(per_joint / np.where(k_max > 0, k_max, np.inf)))
+    return {
+        "gains_bounded": finite and within,
+        "gains_finite": finite,
+        "max_stiffness": float(np.max(per_joint)),
+        "max_stiffness_over_bound": float(per_joint[worst] / k_max[worst]) if k_max[worst] > 0 else None,
+        "max_abs_theta": float(np.max(np.abs(theta))),
+        "bounds_enforced": bool(getattr(ctrl, "bounds", False)),
+    }
+
+
+def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=None) -> dict[str, Any]:
+    """Run one episode of ``task_name`` with ``controller`` under fault ``fault_name``; return its record."""
+    from compliant_hand.controllers.registry import from_config
+    from compliant_hand.experiment import controller_config
+    from compliant_hand.faults import get_fault, unmodelled_friction
+    from compliant_hand.rollout import run_episode
+    from compliant_hand.scenarios import make_task
+
+    fault = get_fault(fault_name)
+    if task is None:
+        if task_name not in _TASK_CACHE:  # one compiled scene per worker process
+            _TASK_CACHE[task_name] = make_task(task_name)
+        task = _TASK_CACHE[task_name]
+    hooks = fault.hooks(task)
+    hand = task.hand if fault.controller_hand is None else fault.controller_hand(task, seed)
+    ctrl = from_config(controller, hand, controller_config(controller))
+    friction = fault.plant_friction(task) if fault.plant_friction is not None else None
+    record: dict[str, Any] = {
+        "fault": fault_name,
+        "fault_kind": fault.kind,
+        "fault_params": fault.params,
+        "task": task_name,
+        "controller": controller,
+        "seed": int(seed),
+        "hooks": [h.params() for h in hooks],
+        "controller_model": hand.name,
+        "plant_frictionloss": None if friction is None else [float(x) for x in friction],
+        "task_metric": TASK_METRIC[task.spec.success["kind"]],
+    }
+    ctx = unmodelled_friction(task.sim, friction) if friction is not None else contextlib.nullcontext()
+    try:
+        with ctx:
+            log = run_episode(task, ctrl, seed, hooks=hooks)
+    except CompliantHandError as exc:  # a clear refusal (e.g. diverged plant): recorded, counted
+        record.update(error=f"{type(exc).__name__}: {exc}", metrics={"success": 0.0})
+        return record
+    record["metrics"] = {k: float(v) for k, v in log.metrics.items()}
+    record["counters"] = log.meta["counters"]
+    record.update(_gain_check(ctrl, log))
+    return record
+
+
+def _job(args: tuple[str, str, str, int, str]) -> str:
+    fault, task, controller, seed, out = args
+    from compliant_hand.io import atomic_write_json
+
+    record = run_one(fault, task, controller, seed)
+    return str(atomic_write_json(run_path(Path(out), fault, task, controller, seed), record))
+
+
+def _load(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def sweep_partial(out: Path) -> int:
+    """Delete the temp files a killed writer left under ``out/runs``; return how many.
+
+    Atomic writes never leave a partial result file, only these hidden ``.*.tmp`` files.
+    """
+    n = 0
+    runs = Path(out) / "runs"
+    if runs.is_dir():
+        for tmp in runs.rglob(".*.tmp"):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+                n += 1
+    return n
+
+
+def run_campaign(
+    tasks: Sequence[str],
+    controllers: Sequence[str],
+    faults: Sequence[str],
+    trials: int,
+    out: str | Path,
+    *,
+    seed: int = 0,
+    workers: int | None = None,
+    progress: bool = True,
+) -> dict:
+    """Run (or resume) the campaign and write ``faults.json`` and ``faults.md``; return the summary."""
+    from compliant_hand.experiment import controller_config
+    from compliant_hand.faults import get_fault
+    from compliant_hand.scenarios import ALL_TASKS
+
+    out = Path(out)
+    for t in tasks:
+        if t not in ALL_TASKS:
+            raise InvalidParameterError(f"unknown task {t!r}; tasks: {', '.join(ALL_TASKS)}")
+    for c in controllers:
+        controller_config(c)
+    for f in faults:
+        get_fault(f)
+    if trials < 1:
+        raise InvalidParameterError(f"trials must be >= 1, got {trials}")
+    sweep_partial(out)
+    all_runs = [
+        (f, t, c, s) for f in faults for t in tasks for c in controllers for s in range(seed, seed + trials)
+    ]
+    jobs = [r for r in all_runs if _load(run_path(out, *r)) is None]
+    workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
+    payload = [(f, t, c, s, str(out)) for f, t, c, s in jobs]
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=len(payload),
+        disable=not progress,
+        desc=f"faults: {len(all_runs) - len(jobs)} done, running",
+        unit="run",
+    )
+    if workers == 1 or len(payload) <= 1:
+        for job in payload:
+            _job(job)
+            bar.update(1)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for fut in as_completed([pool.submit(_job, j) for j in payload]):
+                fut.result()
+                bar.update(1)
+    bar.close()
+    config = {
+        "tasks": list(tasks),
+        "controllers": list(controllers),
+        "faults": list(faults),
+        "trials": trials,
+        "seed": seed,
+    }
+    return summarise(out, all_runs, config)
+
+
+def summarise(out: Path, runs: Sequence[tuple[str, str, str, int]], config: dict) -> dict:
+    """Aggregate the run files into ``faults.json`` / ``faults.md``."""
+    from compliant_hand import __version__
+    from compliant_hand.faults import FAULTS
+    from compliant_hand.io import atomic_write_json, atomic_write_text
+
+    results: dict[str, dict] = {}
+    for f, t, c, s in runs:
+        rec = _load(run_path(out, f, t, c, s))
+        if rec is None:
+            raise CompliantHandError(f"run file missing after the campaign: {run_path(out, f, t, c, s)}")
+        e = results.setdefault(f, {}).setdefault(c, {}).setdefault(t, {"_r": []})
+        e["_r"].append(rec)
+    total_bad = 0
+    for per_c in results.values():
+        for per_t in per_c.values():
+            for e in per_t.values():
+                recs = e.pop("_r")
+                ok = [r for r in recs if "error" not in r]
+                name = recs[0]["task_metric"]
+                metric = [r["metrics"].get(name, math.nan) for r in ok]
+                bounded = [r.get("gains_bounded") for r in ok]
+                e.update(
+                    trials=len(recs),
+                    errors=len(recs) - len(ok),
+                    error_messages=sorted({r["error"] for r in recs if "error" in r}),
+                    success_rate=float(np.mean([r["metrics"].get("success", 0.0) for r in recs])),
+                    task_metric=name,
+                    task_metric_mean=float(np.mean(metric)) if metric else None,
+                    tracking_rms=float(np.mean([r["metrics"]["tracking_rms"] for r in ok])) if ok else None,
+                    peak_tau=float(max((r["metrics"]["peak_tau"] for r in ok), default=0.0)),
+                    nonfinite_torques=int(sum(r["metrics"]["nonfinite_torques"] for r in ok)),
+                    out_of_limit_torques=int(sum(r["metrics"]["out_of_limit_torques"] for r in ok)),
+                    gains_bounded=None if all(b is None for b in bounded) else bool(all(bounded)),
+                    max_stiffness=float(max((r.get("max_stiffness", 0.0) for r in ok), default=0.0)),
+                    max_stiffness_over_bound=max(
+                        (
+                            r["max_stiffness_over_bound"]
+                            for r in ok
+                            if r.get("max_stiffness_over_bound") is not None
+                        ),
+                        default=None,
+                    ),
+                )
+                total_bad += e["nonfinite_torques"] + e["out_of_limit_torques"]
+    summary = {
+        "version": __version__,
+        "config": config,
+        "faults": {
+            n: {"kind": FAULTS[n].kind, "description": FAULTS[n].description, "params": FAULTS[n].params}
+            for n in config["faults"]
+        },
+        "results": results,
+        "nonfinite_or_out_of_limit_total": int(total_bad),
+        "all_gains_bounded": all(
+            e["gains_bounded"] is not False
+            for pc in results.values()
+            for pt in pc.values()
+            for e in pt.values()
+        ),
+        "errors_total": int(
+            sum(e["errors"] for pc in results.values() for pt in pc.values() for e in pt.values())
+        ),
+    }
+    atomic_write_json(out / "faults.json", summary)
+    atomic_write_text(out / "faults.md", markdown(summary))
+    return summary
+
+
+def _fmt_metric(name: str, value: float | None) -> str:
+    if value is None or not math.isfinite(value):
+        return "-"
+    if name == "contact_dispersion":
+        return f"{value * 1000:.2f} mm"
+    return f"{value:.2f} s" if name == "hold_time" else f"{value:.3f} rad"
+
+
+def markdown(summary: dict) -> str:
+    """The campaign as Markdown: a condensed fault × controller table, then every cell."""
+    cfg = summary["config"]
+    tasks, controllers = cfg["tasks"], cfg["controllers"]
+    res = summary["results"]
+    lines = [
+        f"# Fault campaign ({cfg['trials']} trial(s) per cell, "
+        f"seeds {cfg['seed']}..{cfg['seed'] + cfg['trials'] - 1}, "
+        f"compliant_hand {summary['version']})",
+        "",
+        "Non-finite or out-of-limit controller torques, all cells: "
+        f"**{summary['nonfinite_or_out_of_limit_total']}**. "
+        f"Adaptive gains bounded everywhere: **{summary['all_gains_bounded']}**. "
+        f"Runs that ended in an exception: **{summary['errors_total']}**.",
+        "",
+        "## Condensed: success rate per task (" + ", ".join(tasks) + ")",
+        "",
+        "| fault | " + " | ".join(controllers) + " |",
+        "|---" * (1 + len(controllers)) + "|",
+    ]
+    for f in cfg["faults"]:
+        cells = []
+        for c in controllers:
+            per = res[f][c]
+            cells.append(" ".join(f"{per[t]['success_rate']:.0%}" for t in tasks))
+        lines.append(f"| {f} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Every cell",
+        "",
+        "| fault | controller | task | trials | success | task metric | track RMS [rad] | peak abs tau [N m] "
+        "| non-finite / out-of-limit tau | gains bounded (max K_s / bound) | errors |",
+        "|---" * 11 + "|",
+    ]
+    for f in cfg["faults"]:
+        for c in controllers:
+            for t in tasks:
+                e = res[f][c][t]
+                gb = "n/a" if e["gains_bounded"] is None else ("yes" if e["gains_bounded"] else "**NO**")
+                if e["max_stiffness_over_bound"] is not None:
+                    gb += f" ({e['max_stiffness_over_bound']:.2f})"
+                rms = "-" if e["tracking_rms"] is None else f"{e['tracking_rms']:.3f}"
+                lines.append(
+                    f"| {f} | {c} | {t} | {e['trials']} | {e['success_rate']:.0%} | "
+                    f"{e['task_metric']} {_fmt_metric(e['task_metric'], e['task_metric_mean'])} | {rms} | "
+                    f"{e['peak_tau']:.2f} | {e['nonfinite_torques']} / {e['out_of_limit_torques']} | {gb} | "
+                    f"{e['errors']} |"
+                )
+    lines += ["", "## Faults", ""]
+    for n, d in summary["faults"].items():
+        lines.append(f"- `{n}` ({d['kind']}): {d['description']}")
+    return "\n".join(lines) + "\n"
+
+
+def _csv(value: str) -> list[str]:
+    return [v.strip() for v in value.split(",") if v.strip()]
+
+
+def _cmd_faults(args: argparse.Namespace) -> int:
+    from compliant_hand.faults import FAULTS
+    from compliant_hand.scenarios import ALL_TASKS
+
+    if args.list:
+        for name, f in FAULTS.items():
+            print(f"{name:<18} {f.kind:<10} {f.description}")
+        return 0
+    tasks = list(ALL_TASKS) if args.tasks == "all" else _csv(args.tasks)
+    faults = list(FAULTS) if args.faults in (None, "all") else _csv(args.faults)
+    summary = run_campaign(
+        tasks,
+        _csv(args.controllers),
+        faults,
+        args.trials,
+        args.out,
+        seed=args.seed,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
+    out = Path(args.out)
+    print(f"report: {out / 'faults.md'}, {out / 'faults.json'}")
+    print(
+        f"non-finite/out-of-limit torques: {summary['nonfinite_or_out_of_limit_total']}; "
+        f"adaptive gains bounded: {summary['all_gains_bounded']}; "
+        f"runs with exceptions: {summary['errors_total']}"
+    )
+    return 0
+
+
+def register(sub) -> None:
+    """Add ``faults`` to the ``compliant-hand`` parser."""
+    p = sub.add_parser("faults", help="fault-injection campaign: fault x controller x task x trials")
+    p.add_argument("--tasks", default="all", help="comma list or 'all'")
+    p.add_argument("--controllers", default="adaptive,fixed,position")
+    p.add_argument("--faults", default=None, help="comma list of fault names (default: all; see --list)")
+    p.add_argument("--trials", type=int, default=2)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="out/faults", help="output folder (resumes if it holds finished runs)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--list", action="store_true", help="list the fault conditions and exit")
+    p.set_defaults(func=_cmd_faults)
