@@ -7,7 +7,7 @@
 # without moving more than 15 mm.
 name: grasp_cylinder
 version: 1
-description: Grasp a wooden cylinder, 42 mm diameter x 60 mm, axis along the palm normal with TH, FF and LF; the support is then removed.
+description: Grasp a wooden cylinder, 42 mm diameter x 60 mm, axis along x, across the fingers with TH, FF and LF; the support is then removed.
 fingers: [TH, FF, LF]
 hand:
   gravity: [0.0, -9.81, 0.0]

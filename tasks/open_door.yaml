@@ -1,6 +1,7 @@
 # open_door: all five fingers hook the handle bar and pull it towards the palm.
-# Fingertip targets are offsets from the bar's initial centre (written relative to the door body origin, the hinge, 85 mm above the bar) [m]; the pull targets lie
-# beyond the bar, so the fingers keep pulling as the door swings. Success: the door opens
+# Fingertip targets are offsets from the door body origin (the hinge, 85 mm above the bar) [m]:
+# over the bar, beyond it, down behind it (the hook), then towards the palm (the pull, beyond where the
+# bar can go, so the fingers keep pulling as the door swings). Success: the door opens
 # by at least 0.35 rad (20 degrees).
 name: open_door
 version: 1
@@ -15,9 +16,10 @@ duration: 5.0
 demonstrator:
   keyframes:
     - {t: 0.0}
-    - {t: 1.2, joints: {rh_FFJ3: 0.0, rh_MFJ3: 0.0, rh_RFJ3: 0.0, rh_LFJ3: 0.0, rh_FFJ2: 0.9, rh_MFJ2: 0.9, rh_RFJ2: 0.9, rh_LFJ2: 0.9, rh_FFJ1: 0.9, rh_MFJ1: 0.9, rh_RFJ1: 0.9, rh_LFJ1: 0.9, rh_THJ4: 0.9, rh_THJ2: 0.3}}
-    - {t: 2.0, relative_to: door, tips: {rh_fftip: [0.033, -0.016, -0.089], rh_mftip: [0.011, -0.016, -0.089], rh_rftip: [-0.011, -0.016, -0.089], rh_lftip: [-0.033, -0.016, -0.089]}}
-    - {t: 4.0, relative_to: door, tips: {rh_fftip: [0.033, 0.028, -0.115], rh_mftip: [0.011, 0.028, -0.115], rh_rftip: [-0.011, 0.028, -0.115], rh_lftip: [-0.033, 0.028, -0.115]}, joints: {rh_THJ1: 0.6}}
+    - {t: 1.0, relative_to: door, tips: {rh_fftip: [0.0330, 0.0100, -0.0550], rh_mftip: [0.0110, 0.0100, -0.0550], rh_rftip: [-0.0110, 0.0100, -0.0550], rh_lftip: [-0.0330, 0.0100, -0.0550]}, joints: {rh_THJ4: 0.9, rh_THJ2: 0.3}}
+    - {t: 1.6, relative_to: door, tips: {rh_fftip: [0.0330, -0.0220, -0.0590], rh_mftip: [0.0110, -0.0220, -0.0590], rh_rftip: [-0.0110, -0.0220, -0.0590], rh_lftip: [-0.0330, -0.0220, -0.0590]}}
+    - {t: 2.2, relative_to: door, tips: {rh_fftip: [0.0330, -0.0200, -0.0830], rh_mftip: [0.0110, -0.0200, -0.0830], rh_rftip: [-0.0110, -0.0200, -0.0830], rh_lftip: [-0.0330, -0.0200, -0.0830]}}
+    - {t: 4.2, relative_to: door, tips: {rh_fftip: [0.0330, 0.0300, -0.1030], rh_mftip: [0.0110, 0.0300, -0.1030], rh_rftip: [-0.0110, 0.0300, -0.1030], rh_lftip: [-0.0330, 0.0300, -0.1030]}, joints: {rh_THJ1: 0.6}}
     - {t: 5.0}
 teleop: {bias_std: 0.03, noise_std: 0.01, rate_hz: 30.0, latency: 0.05}
 success: {kind: door, joint: door_hinge, min_angle: 0.35}

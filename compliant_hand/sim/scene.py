@@ -182,8 +182,9 @@ def build_scene(
         hand: the hand (see :func:`build_hand_spec`).
         scene_xml: MJCF text of the task's objects (a whole ``<mujoco>`` document: assets,
             static geoms, bodies with joints). Its ``<option>`` is overridden by the hand's
-            timestep, integrator and gravity so the plant matches the Pinocchio model.
-            ``None`` gives the bare hand.
+            timestep, integrator and gravity so the plant matches the Pinocchio model, and
+            its angles are always read in radians (MJCF's default is degrees, which would
+            silently turn a hinge range of 1.2 rad into 1.2°). ``None`` gives the bare hand.
         coupling: ``"none"`` or ``"j0"``.
         timestep: simulation step [s].
     """
@@ -195,6 +196,7 @@ def build_scene(
     except ValueError as exc:
         raise ModelLoadError(f"task scene MJCF is malformed: {exc}") from None
     scene.modelname = f"{hand.name}_scene"
+    scene.compiler.degree = False
     scene.option.timestep = hand_spec.option.timestep
     scene.option.integrator = hand_spec.option.integrator
     scene.option.gravity = hand_spec.option.gravity

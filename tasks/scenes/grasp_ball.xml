@@ -1,5 +1,6 @@
 <!-- grasp_ball: ball, 50 mm diameter (tennis-ball mass scaled). Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
 <mujoco model="grasp_ball">
+  <compiler angle="radian"/>
   <asset>
     <material name="object_mat" rgba="0.80 0.60 0.35 1"/>
     <material name="support_mat" rgba="0.30 0.45 0.70 1"/>

@@ -1,5 +1,6 @@
 <!-- grasp_cube: wooden cube, 44 mm edge, pine (600 kg/m3). Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
 <mujoco model="grasp_cube">
+  <compiler angle="radian"/>
   <asset>
     <material name="object_mat" rgba="0.80 0.60 0.35 1"/>
     <material name="support_mat" rgba="0.30 0.45 0.70 1"/>

@@ -1,6 +1,7 @@
 <!-- turn_cap: a cap (disk, radius 30 mm) on a fixed frame, rotating about the y axis (in the x-z plane),
      its face towards the palm. Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
 <mujoco model="turn_cap">
+  <compiler angle="radian"/>
   <asset>
     <material name="cap_mat" rgba="0.85 0.25 0.20 1"/>
     <material name="frame_mat" rgba="0.35 0.35 0.40 1"/>
