@@ -132,10 +132,10 @@ def run_episode(
     nonfinite = out_of_limit = saturated_steps = 0
     release_t = min((e.t for e in spec.events), default=None)
 
+    state = sim.state()
     for k in range(n_steps):
         t = k * dt
         task.apply_events(t)
-        state = sim.state()
         q_des = targets(t)
         q_meas, v_meas = state.q, state.v
         for hook in hooks:
@@ -151,7 +151,7 @@ def run_episode(
         peak_tau = max(peak_tau, float(np.max(np.abs(tau))))
         for hook in hooks:
             tau = hook.actuate(t, tau)
-        sim.step(tau)
+        next_state = sim.step(tau)
         contacts = task.hand_object_contacts()
         all_forces.extend(c[3] for c in contacts)
         if k % log_every == 0:
@@ -172,6 +172,7 @@ def run_episode(
                 org = sim.data.xpos[obj_id]
                 for body, other, pos, fn, _ in contacts:
                     con_rows.append((t, body, other, *pos, *(rot.T @ (pos - org)), fn))
+        state = next_state
 
     arrays = {k: np.asarray(v, dtype=float) for k, v in logs.items()}
     cons = np.asarray(con_rows, dtype=float).reshape(-1, 10)

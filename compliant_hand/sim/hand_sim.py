@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
@@ -92,6 +93,13 @@ class HandSim:
         self.transmission = self._read_transmission()  # (nv, nu): joint torque = B @ ctrl
         self._ctrl_from_tau = np.linalg.pinv(self.transmission)  # (nu, nv)
         self.coupling = "none" if np.allclose(np.abs(self.transmission).sum(axis=0), 1.0) else "j0"
+        # Uncoupled motors are a permutation of the joints: index instead of a matrix product.
+        self._ctrl_perm = None
+        if self.coupling == "none" and self.transmission.shape[0] == self.transmission.shape[1]:
+            if np.array_equal(np.abs(self.transmission), (self.transmission != 0).astype(float)):
+                self._ctrl_perm = np.argmax(self.transmission, axis=0)  # ctrl[a] = tau[perm[a]]
+        self._ctrl_lo = self.model.actuator_ctrlrange[self._actuator_ids, 0] - 1e-12
+        self._ctrl_hi = self.model.actuator_ctrlrange[self._actuator_ids, 1] + 1e-12
         self._qpos0 = self.data.qpos.copy()
         self.reset()
 
@@ -146,6 +154,8 @@ class HandSim:
         Uncoupled: ctrl = τ. Coupled J0: the tendon command is (τ_J1 + τ_J2)/2, the
         closest torque the shared motor can apply to both joints.
         """
+        if self._ctrl_perm is not None:
+            return tau[self._ctrl_perm]
         return self._ctrl_from_tau @ tau
 
     def step(self, tau: npt.ArrayLike | None = None, nstep: int = 1) -> HandState:
@@ -158,16 +168,15 @@ class HandSim:
         if tau is not None:
             tau = check_vector(tau, self.nv, "tau")
             ctrl = self.ctrl_from_torque(tau)
-            lo = self.model.actuator_ctrlrange[self._actuator_ids, 0]
-            hi = self.model.actuator_ctrlrange[self._actuator_ids, 1]
-            over = (ctrl < lo - 1e-12) | (ctrl > hi + 1e-12)
-            if over.any():
+            if (ctrl < self._ctrl_lo).any() or (ctrl > self._ctrl_hi).any():
+                over = (ctrl < self._ctrl_lo) | (ctrl > self._ctrl_hi)
                 names = [self.model.actuator(int(i)).name for i in self._actuator_ids[over]]
                 raise InvalidStateError(f"actuator commands outside ctrlrange for {names}: saturate first")
             self.data.ctrl[self._actuator_ids] = ctrl
         for _ in range(nstep):
             mujoco.mj_step(self.model, self.data)
-        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+        qpos, qvel = self.data.qpos, self.data.qvel
+        if not (math.isfinite(float(qpos @ qpos)) and math.isfinite(float(qvel @ qvel))):
             raise InvalidStateError(f"simulation diverged at t={self.time:.4f} s (non-finite state)")
         return self.state()
 
