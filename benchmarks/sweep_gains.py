@@ -61,32 +61,48 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="out/sweep")
     args = parser.parse_args(argv)
     tasks = list(ALL_TASKS) if args.tasks == "all" else args.tasks.split(",")
-    jobs = [(t, c, bw, s) for c, grid in GRID.items() for bw in grid for t in tasks for s in range(args.trials)]
+    jobs = [
+        (t, c, bw, s) for c, grid in GRID.items() for bw in grid for t in tasks for s in range(args.trials)
+    ]
     rows = []
     with ProcessPoolExecutor(args.workers) as pool:
         for row in tqdm(pool.map(_episode, jobs), total=len(jobs), unit="episode"):
             rows.append(row)
     table = {}
-    for t, c, bw, s, m in rows:
+    for t, c, bw, _seed, m in rows:
         entry = table.setdefault(c, {}).setdefault(bw, {"success": [], "max_force": [], "per_task": {}})
         entry["success"].append(m["success"])
         entry["max_force"].append(m["max_contact_force"])
         entry["per_task"].setdefault(t, []).append(m["success"])
-    lines = ["| controller | bandwidth [Hz] | mean success | mean max force [N] | tasks succeeded |", "|---|---|---|---|---|"]
+    lines = [
+        "| controller | bandwidth [Hz] | mean success | mean max force [N] | tasks succeeded |",
+        "|---|---|---|---|---|",
+    ]
     best = {}
     for c, per in table.items():
         scored = []
         for bw, e in sorted(per.items()):
             ok = [t for t, v in e["per_task"].items() if np.mean(v) > 0]
-            lines.append(f"| {c} | {bw:g} | {np.mean(e['success']):.2f} | {np.mean(e['max_force']):.2f} | {', '.join(ok) or '-'} |")
+            lines.append(
+                f"| {c} | {bw:g} | {np.mean(e['success']):.2f} | {np.mean(e['max_force']):.2f} | "
+                f"{', '.join(ok) or '-'} |"
+            )
             scored.append((-np.mean(e["success"]), np.mean(e["max_force"]), bw))
         best[c] = min(scored)[2]
     lines.append("")
     lines += [f"selected {c}: bandwidth_hz = {bw:g}" for c, bw in best.items()]
     out = Path(args.out)
     atomic_write_text(out / "sweep.md", "\n".join(lines) + "\n")
-    atomic_write_json(out / "sweep.json", {"grid": GRID, "trials": args.trials, "tasks": tasks, "best": best,
-                                            "rows": [list(r[:4]) + [r[4]] for r in rows]})
+    atomic_write_json(
+        out / "sweep.json",
+        {
+            "grid": GRID,
+            "trials": args.trials,
+            "tasks": tasks,
+            "best": best,
+            "rows": [list(r[:4]) + [r[4]] for r in rows],
+        },
+    )
     print("\n".join(lines))
     print(json.dumps({"best": best}))
     return 0

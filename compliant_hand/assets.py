@@ -58,4 +58,10 @@ def allegro_hand_urdf(side: str = "right") -> Path:
     """Path of example-robot-data's Allegro hand URDF (``side`` is 'right' or 'left')."""
     if side not in ("right", "left"):
         raise ModelLoadError(f"Allegro hand side must be 'right' or 'left', got {side!r}")
-    return example_robot_data_dir() / "robots" / "allegro_hand_description" / "urdf" / f"allegro_{side}_hand.urdf"
+    return (
+        example_robot_data_dir()
+        / "robots"
+        / "allegro_hand_description"
+        / "urdf"
+        / f"allegro_{side}_hand.urdf"
+    )

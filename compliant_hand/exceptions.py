@@ -20,7 +20,9 @@ class ModelLoadError(CompliantHandError):
 class JointMapError(CompliantHandError):
     """The joint names of two models disagree; the message lists both sides."""
 
-    def __init__(self, left_name: str, left: Sequence[str], right_name: str, right: Sequence[str], detail: str):
+    def __init__(
+        self, left_name: str, left: Sequence[str], right_name: str, right: Sequence[str], detail: str
+    ):
         self.left = list(left)
         self.right = list(right)
         width = max([len(n) for n in self.left] + [len(left_name), 4])

@@ -32,7 +32,9 @@ def controller_config(name: str, config_dir: Path | None = None) -> dict:
     """Parameters of controller ``name`` from ``tasks/controllers/NAME.yaml`` (safe YAML)."""
     path = (config_dir or tasks_dir() / "controllers") / f"{name}.yaml"
     if not path.is_file():
-        raise InvalidParameterError(f"no controller config {path}; controllers: {', '.join(CONTROLLER_NAMES)}")
+        raise InvalidParameterError(
+            f"no controller config {path}; controllers: {', '.join(CONTROLLER_NAMES)}"
+        )
     data = yaml.safe_load(path.read_text()) or {}
     if not isinstance(data, dict):
         raise InvalidParameterError(f"{path}: expected a mapping of controller parameters")
@@ -122,11 +124,13 @@ def summarise(out: str | Path, episodes: Sequence[tuple[str, str, int]], config:
         entry["trials"] += 1
         for name, value in log.metrics.items():
             entry["_m"].setdefault(name, []).append(value)
-    for t, per in tasks.items():
-        for c, entry in per.items():
+    for per in tasks.values():
+        for entry in per.values():
             values = entry.pop("_m")
             entry["success_rate"] = float(np.mean(values.get("success", [0.0])))
-            entry["metrics"] = {k: {"mean": float(np.mean(v)), "std": float(np.std(v))} for k, v in values.items()}
+            entry["metrics"] = {
+                k: {"mean": float(np.mean(v)), "std": float(np.std(v))} for k, v in values.items()
+            }
     summary = {"tasks": tasks, "config": config}
     atomic_write_json(out / "summary.json", summary)
     atomic_write_text(out / "summary.md", summary_markdown(summary))
@@ -170,10 +174,16 @@ def summary_markdown(summary: dict) -> str:
                     scale = 1000.0 if name == "contact_dispersion" else 1.0
                     unit = {"hold_time": "s", "contact_dispersion": "mm", "slip_events": ""}.get(name, "rad")
                     task_cell += f"{name} {m['mean'] * scale:.3g}±{m['std'] * scale:.2g} {unit}; "
-            lines.append(f"| {t} | {c} | {e['trials']} | " + " | ".join(cells) + f" | {task_cell.rstrip('; ')} |")
+            lines.append(
+                f"| {t} | {c} | {e['trials']} | " + " | ".join(cells) + f" | {task_cell.rstrip('; ')} |"
+            )
     cfg = summary["config"]
-    lines += ["", f"compliant_hand {cfg.get('version')}, seeds {cfg.get('seed')}..{cfg.get('seed', 0) + cfg.get('trials', 1) - 1}, "
-              f"source {cfg.get('source')}, coupling {cfg.get('coupling')}."]
+    lines += [
+        "",
+        f"compliant_hand {cfg.get('version')}, "
+        f"seeds {cfg.get('seed')}..{cfg.get('seed', 0) + cfg.get('trials', 1) - 1}, "
+        f"source {cfg.get('source')}, coupling {cfg.get('coupling')}.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -190,8 +200,9 @@ def compare(
     progress: bool = True,
 ) -> dict:
     """Run (or resume) the comparison and write summary.json, summary.md and the figures."""
-    episodes = run_trials(tasks, controllers, trials, out, seed=seed, workers=workers, coupling=coupling,
-                          progress=progress)
+    episodes = run_trials(
+        tasks, controllers, trials, out, seed=seed, workers=workers, coupling=coupling, progress=progress
+    )
     config = {
         "version": __version__,
         "tasks": list(tasks),

@@ -24,17 +24,30 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
     print(f"{'task':<16} {'kind':<6} {'duration':>8}  {'fingers':<16} file")
     for name in ALL_TASKS:
         spec = load_scenario(name)
-        print(f"{name:<16} {spec.success['kind']:<6} {spec.duration:>7.1f}s  {','.join(spec.fingers):<16} {spec.path.name}")
+        print(
+            f"{name:<16} {spec.success['kind']:<6} {spec.duration:>7.1f}s  "
+            f"{','.join(spec.fingers):<16} {spec.path.name}"
+        )
     return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from compliant_hand.experiment import compare
 
-    summary = compare([args.task], [args.controller], args.trials, args.out, seed=args.seed,
-                      workers=args.workers, coupling=args.coupling, figures=False)
+    summary = compare(
+        [args.task],
+        [args.controller],
+        args.trials,
+        args.out,
+        seed=args.seed,
+        workers=args.workers,
+        coupling=args.coupling,
+        figures=False,
+    )
     entry = summary["tasks"][args.task][args.controller]
-    print(f"{args.task} / {args.controller}: success {entry['success_rate']:.0%} over {entry['trials']} trials")
+    print(
+        f"{args.task} / {args.controller}: success {entry['success_rate']:.0%} over {entry['trials']} trials"
+    )
     for k, v in sorted(entry["metrics"].items()):
         print(f"  {k:<22} {v['mean']:.4g} ± {v['std']:.2g}")
     print(f"episode logs under {Path(args.out) / 'episodes'}")
@@ -44,10 +57,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from compliant_hand.experiment import compare
 
-    compare(args.tasks, args.controllers, args.trials, args.out, seed=args.seed, workers=args.workers,
-            coupling=args.coupling)
+    compare(
+        args.tasks,
+        args.controllers,
+        args.trials,
+        args.out,
+        seed=args.seed,
+        workers=args.workers,
+        coupling=args.coupling,
+    )
     print((Path(args.out) / "summary.md").read_text())
-    print(f"report: {Path(args.out) / 'summary.md'}, {Path(args.out) / 'summary.json'}, figures in {Path(args.out) / 'figures'}")
+    print(
+        f"report: {Path(args.out) / 'summary.md'}, {Path(args.out) / 'summary.json'}, "
+        f"figures in {Path(args.out) / 'figures'}"
+    )
     return 0
 
 

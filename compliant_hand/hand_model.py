@@ -158,7 +158,9 @@ class HandModel:
         self._joint_index = {n: i for i, n in enumerate(self.joint_names)}
         frame_names = [f.name for f in self.model.frames]
         if tip_frames is None:
-            tip_frames = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY and f.name.endswith("tip")]
+            tip_frames = [
+                f.name for f in self.model.frames if f.type == pin.FrameType.BODY and f.name.endswith("tip")
+            ]
         for tip in tip_frames:
             if not self.model.existFrame(tip):
                 raise UnknownNameError("fingertip frame", tip, frame_names)
@@ -386,7 +388,9 @@ class HandModel:
 
     def _require_update(self) -> None:
         if not self._updated:
-            raise InvalidStateError("HandModel.update(q, v) must be called first (or again after a model change)")
+            raise InvalidStateError(
+                "HandModel.update(q, v) must be called first (or again after a model change)"
+            )
 
     def mass_matrix(self, copy: bool = True) -> np.ndarray:
         """Joint-space inertia M(q) including armature (nv, nv) [kg m^2].
@@ -454,13 +458,14 @@ class HandModel:
             f"{self.name}: {self.nv} DoF, {len(self.tip_frames)} fingertips ({', '.join(self.tip_frames)})",
             f"source: {self.source}",
             f"gravity (base frame): {np.array2string(self.gravity_vector, precision=3)} m/s^2",
-            f"{'#':>3}  {'joint':<14} {'lower':>8} {'upper':>8} {'effort':>7} {'vel':>6} {'damp':>6} {'armature':>9}",
+            f"{'#':>3}  {'joint':<14} {'lower':>8} {'upper':>8} {'effort':>7} {'vel':>6} "
+            f"{'damp':>6} {'armature':>9}",
         ]
         m = self.model
         for i, n in enumerate(self.joint_names):
             lines.append(
                 f"{i:>3}  {n:<14} {m.lowerPositionLimit[i]:>8.4f} {m.upperPositionLimit[i]:>8.4f} "
-                f"{m.effortLimit[i]:>7.3g} {m.velocityLimit[i]:>6.3g} {m.damping[i]:>6.3g} {m.armature[i]:>9.2e}"
+                f"{m.effortLimit[i]:>7.3g} {m.velocityLimit[i]:>6.3g} {m.damping[i]:>6.3g} "
+                f"{m.armature[i]:>9.2e}"
             )
         return "\n".join(lines)
-

@@ -52,8 +52,10 @@ def contact_dispersion(points: npt.ArrayLike, regions: npt.ArrayLike) -> float:
 def slip_events(
     times: npt.ArrayLike, points: npt.ArrayLike, regions: npt.ArrayLike, threshold: float, window: float
 ) -> int:
-    """Count slip events: a region's contact point moves more than ``threshold`` [m] on the object
-    within ``window`` [s] while the region stays in contact.
+    """Count slip events on the object's surface.
+
+    A slip event is a region's contact point moving more than ``threshold`` [m] on the
+    object within ``window`` [s] while the region stays in contact.
 
     Per region the samples are taken in time order; a region's per-time contact point is the
     mean of its contacts at that time. After an event the reference point restarts, so a

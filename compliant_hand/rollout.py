@@ -124,8 +124,23 @@ def run_episode(
     joint = spec.success.get("joint")
     obj_id = task.object_ids[0]
 
-    logs: dict[str, list] = {k: [] for k in ("t", "q", "v", "q_des", "q_ref", "tau", "stiffness", "damping",
-                                             "feedforward", "cost", "objects", "task_joint")}
+    logs: dict[str, list] = {
+        k: []
+        for k in (
+            "t",
+            "q",
+            "v",
+            "q_des",
+            "q_ref",
+            "tau",
+            "stiffness",
+            "damping",
+            "feedforward",
+            "cost",
+            "objects",
+            "task_joint",
+        )
+    }
     con_rows: list[tuple] = []
     peak_tau = 0.0
     all_forces: list[float] = []
@@ -212,6 +227,9 @@ def run_episode(
         "out_of_limit_torques": float(out_of_limit),
         "saturated_steps": float(saturated_steps),
     }
+    for name in ("nonfinite", "clipped", "rate_limited", "stale_events", "saturated"):
+        if name in counters:  # the safety layer's counters (target filter, saturation)
+            m[f"count_{name}"] = float(counters[name])
     m.update(task_metrics(spec.success, arrays, release_t, meta))
     return EpisodeLog(arrays, meta, m)
 
@@ -249,6 +267,7 @@ def task_metrics(success: dict, arrays: dict[str, np.ndarray], release_t: float 
             body = f"rh_{finger.lower()}distal"
             hit = {tc for tc, b in zip(ct, bodies, strict=True) if names[int(b)] == body}
             fractions.append(len(hit) / n_samples)
+            out[f"contact_fraction_{finger}"] = fractions[-1]
         out["min_contact_fraction"] = float(min(fractions)) if fractions else 0.0
         out["success"] = float(out["min_contact_fraction"] >= success["min_contact_fraction"])
     return out

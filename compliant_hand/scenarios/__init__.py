@@ -42,4 +42,12 @@ def make_task(name: str, *, coupling: str = "none"):
     return Task(load_scenario(name), coupling=coupling)
 
 
-__all__ = ["ALL_TASKS", "ScenarioError", "ScenarioSpec", "load_scenario", "load_scenario_file", "make_task", "scenario_path"]
+__all__ = [
+    "ALL_TASKS",
+    "ScenarioError",
+    "ScenarioSpec",
+    "load_scenario",
+    "load_scenario_file",
+    "make_task",
+    "scenario_path",
+]

@@ -27,7 +27,9 @@ from compliant_hand.scenarios.scenario import Keyframe, ScenarioError, ScenarioS
 
 def finger_joints(hand: HandModel, finger: str) -> list[int]:
     """Indices of a finger's joints (``"FF"`` → rh_FFJ4..J1)."""
-    return [i for i, n in enumerate(hand.joint_names) if f"{finger}J" in n.split("_")[-1][:3] and "WR" not in n]
+    return [
+        i for i, n in enumerate(hand.joint_names) if f"{finger}J" in n.split("_")[-1][:3] and "WR" not in n
+    ]
 
 
 def _tip_finger(tip: str) -> str:
@@ -147,6 +149,7 @@ class Reference:
         self.times, self.poses = np.asarray(times, float), np.asarray(poses, float)
 
     def __call__(self, t: float) -> np.ndarray:
+        """Reference at time ``t`` [s] (nv,) [rad]."""
         return minimum_jerk(self.times, self.poses, t)
 
 
@@ -176,6 +179,7 @@ class TeleopTargets:
         self._current = np.zeros(nv)
 
     def __call__(self, t: float) -> np.ndarray:
+        """Target at time ``t`` [s] (nv,) [rad]: the latest camera frame's perturbed reference."""
         frame = int(np.floor(t * self.teleop.rate_hz + 1e-9))
         if frame != self._frame:
             t_frame = frame / self.teleop.rate_hz

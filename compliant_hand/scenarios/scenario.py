@@ -50,7 +50,15 @@ SUCCESS_KINDS = {
     "hold": {"kind", "object", "min_hold_time", "max_slip"},
     "door": {"kind", "joint", "min_angle"},
     "cap": {"kind", "joint", "min_angle"},
-    "touch": {"kind", "surface", "fingers", "settle_time", "min_contact_fraction", "slip_threshold", "slip_window"},
+    "touch": {
+        "kind",
+        "surface",
+        "fingers",
+        "settle_time",
+        "min_contact_fraction",
+        "slip_threshold",
+        "slip_window",
+    },
 }
 TOP_KEYS = {
     "name",
@@ -102,7 +110,12 @@ class Teleop:
 
     def as_dict(self) -> dict[str, float]:
         """JSON-serialisable form."""
-        return {"bias_std": self.bias_std, "noise_std": self.noise_std, "rate_hz": self.rate_hz, "latency": self.latency}
+        return {
+            "bias_std": self.bias_std,
+            "noise_std": self.noise_std,
+            "rate_hz": self.rate_hz,
+            "latency": self.latency,
+        }
 
 
 @dataclass(frozen=True)
@@ -148,7 +161,9 @@ class ScenarioSpec:
         }
 
 
-def _number(path: Path, key: str, value: Any, *, low: float | None = None, high: float | None = None) -> float:
+def _number(
+    path: Path, key: str, value: Any, *, low: float | None = None, high: float | None = None
+) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(path, key, f"expected a number, got {value!r}")
     value = float(value)
@@ -161,9 +176,13 @@ def _number(path: Path, key: str, value: Any, *, low: float | None = None, high:
     return value
 
 
-def _check_keys(path: Path, where: str, mapping: Any, allowed: set[str], required: set[str] = frozenset()) -> dict:
+def _check_keys(
+    path: Path, where: str, mapping: Any, allowed: set[str], required: set[str] = frozenset()
+) -> dict:
     if not isinstance(mapping, dict):
-        raise ScenarioError(path, where, f"expected a mapping with keys from {sorted(allowed)}, got {mapping!r}")
+        raise ScenarioError(
+            path, where, f"expected a mapping with keys from {sorted(allowed)}, got {mapping!r}"
+        )
     for key in mapping:
         if key not in allowed:
             prefix = f"{where}." if where else ""
@@ -253,8 +272,12 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         tips = {str(k): _vector(path, f"{where}.tips.{k}", v, 3) for k, v in tips_raw.items()}
         relative_to = fr.get("relative_to")
         if relative_to is not None and relative_to not in objects:
-            raise ScenarioError(path, f"{where}.relative_to", f"unknown object {relative_to!r}; allowed: {objects}")
-        keyframes.append(Keyframe(t, _joint_values(path, f"{where}.joints", fr.get("joints")), tips, relative_to))
+            raise ScenarioError(
+                path, f"{where}.relative_to", f"unknown object {relative_to!r}; allowed: {objects}"
+            )
+        keyframes.append(
+            Keyframe(t, _joint_values(path, f"{where}.joints", fr.get("joints")), tips, relative_to)
+        )
 
     teleop_raw = _check_keys(path, "teleop", raw.get("teleop") or {}, TELEOP_KEYS)
     teleop = Teleop(
@@ -267,7 +290,9 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
     for i, ev in enumerate(raw.get("events") or []):
         where = f"events[{i}]"
         ev = _check_keys(path, where, ev, EVENT_KEYS, EVENT_KEYS)
-        events.append(Event(_number(path, f"{where}.t", ev["t"], low=0.0, high=duration), str(ev["remove_support"])))
+        events.append(
+            Event(_number(path, f"{where}.t", ev["t"], low=0.0, high=duration), str(ev["remove_support"]))
+        )
 
     success = raw["success"]
     if not isinstance(success, dict) or success.get("kind") not in SUCCESS_KINDS:

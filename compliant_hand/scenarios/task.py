@@ -36,10 +36,14 @@ class Task:
             body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
             if body_id < 0:
                 bodies = [model.body(i).name for i in range(model.nbody)]
-                raise ScenarioError(spec.path, "objects", f"no body {name!r} in {spec.scene_path.name}; bodies: {bodies}")
+                raise ScenarioError(
+                    spec.path, "objects", f"no body {name!r} in {spec.scene_path.name}; bodies: {bodies}"
+                )
             self.object_ids.append(body_id)
         hand_bodies = {model.body(i).name for i in range(model.nbody)} & set(self._hand_link_names())
-        self.hand_body_ids = np.array(sorted(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in hand_bodies))
+        self.hand_body_ids = np.array(
+            sorted(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in hand_bodies)
+        )
         self._is_hand_body = np.zeros(model.nbody, dtype=bool)
         self._is_hand_body[self.hand_body_ids] = True
         self._wrench = np.zeros(6)
@@ -47,7 +51,9 @@ class Task:
         for event in spec.events:
             body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, event.remove_support)
             if body_id < 0:
-                raise ScenarioError(spec.path, "events.remove_support", f"no body {event.remove_support!r} in the scene")
+                raise ScenarioError(
+                    spec.path, "events.remove_support", f"no body {event.remove_support!r} in the scene"
+                )
             self._support_geoms[event.remove_support] = np.flatnonzero(model.geom_bodyid == body_id)
         self._contype0 = model.geom_contype.copy()
         self._conaffinity0 = model.geom_conaffinity.copy()
@@ -58,7 +64,9 @@ class Task:
             q0[self.hand.joint_index(name)] = value
         self.q0 = np.clip(q0, self.hand.lower, self.hand.upper)
         self.reset()
-        positions = {n: self.sim.data.xpos[i].copy() for n, i in zip(spec.objects, self.object_ids, strict=True)}
+        positions = {
+            n: self.sim.data.xpos[i].copy() for n, i in zip(spec.objects, self.object_ids, strict=True)
+        }
         times, poses, self.ik_residuals = resolve_keyframes(spec, self.hand, positions)
         self.reference = Reference(times, poses)
         perturbed = np.zeros(self.hand.nv, dtype=bool)

@@ -4,4 +4,13 @@ from compliant_hand.sim.hand_sim import Contact, HandSim, HandState
 from compliant_hand.sim.joint_map import JointMap
 from compliant_hand.sim.scene import COUPLINGS, DEFAULT_TIMESTEP, build_hand_spec, build_scene
 
-__all__ = ["COUPLINGS", "DEFAULT_TIMESTEP", "Contact", "HandSim", "HandState", "JointMap", "build_hand_spec", "build_scene"]
+__all__ = [
+    "COUPLINGS",
+    "DEFAULT_TIMESTEP",
+    "Contact",
+    "HandSim",
+    "HandState",
+    "JointMap",
+    "build_hand_spec",
+    "build_scene",
+]

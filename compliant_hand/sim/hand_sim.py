@@ -86,7 +86,8 @@ class HandSim:
                 raise ModelLoadError(f"MuJoCo model has no body for fingertip frame {prefix + tip!r}")
             self._tip_bodies.append(body_id)
         self._actuator_ids = np.array(
-            [i for i in range(mj_model.nu) if mj_model.actuator(i).name.startswith(prefix + "motor_")], dtype=int
+            [i for i in range(mj_model.nu) if mj_model.actuator(i).name.startswith(prefix + "motor_")],
+            dtype=int,
         )
         if self._actuator_ids.size == 0:
             raise ModelLoadError("MuJoCo model has no hand actuators (named 'motor_*')")

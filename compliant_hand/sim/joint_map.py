@@ -32,7 +32,11 @@ class JointMap:
         self.joint_names = tuple(joint_names)
         mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
         hinge_like = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
-        mj_hand = [n for i, n in enumerate(mj_names) if int(mj_model.jnt_type[i]) in hinge_like and n.startswith(prefix)]
+        mj_hand = [
+            n
+            for i, n in enumerate(mj_names)
+            if int(mj_model.jnt_type[i]) in hinge_like and n.startswith(prefix)
+        ]
         stripped = [n[len(prefix) :] for n in mj_hand]
         missing = [n for n in self.joint_names if n not in stripped]
         if missing:

@@ -28,7 +28,9 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
+
 import mujoco
+
 from compliant_hand.exceptions import InvalidParameterError, ModelLoadError
 from compliant_hand.hand_model import HandModel
 
@@ -206,7 +208,9 @@ def build_scene(
     # An empty prefix keeps the hand's joint names as they are; MuJoCo warns (in Python and
     # from C) that such a model may not round-trip through XML, which we never do.
     previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda msg: None if "empty prefix" in msg else print(f"MuJoCo warning: {msg}"))
+    mujoco.set_mju_user_warning(
+        lambda msg: None if "empty prefix" in msg else print(f"MuJoCo warning: {msg}")
+    )
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -37,8 +37,13 @@ def door_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for c, logs in per.items():
         for i, log in enumerate(logs):
-            ax1.plot(log.arrays["t"], log.arrays["task_joint"], color=COLOURS.get(c), alpha=0.6,
-                     label=c if i == 0 else None)
+            ax1.plot(
+                log.arrays["t"],
+                log.arrays["task_joint"],
+                color=COLOURS.get(c),
+                alpha=0.6,
+                label=c if i == 0 else None,
+            )
     log = next(iter(per.values()))[0]
     ref = _pca(log.arrays["q_ref"], 1)[:, 0]
     ax2.plot(log.arrays["t"], (ref - ref.min()) / max(np.ptp(ref), 1e-9), color="k")
@@ -52,12 +57,14 @@ def door_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
 
 
 def contact_figure(per: dict[str, list[EpisodeLog]], path: Path, *, planes=("xz", "yz")) -> None:
-    """mouseContact / capContacts: contact points (object frame) in 3-D and projected, per controller."""
+    """MouseContact / capContacts: contact points (object frame) in 3-D and projected, per controller."""
     axes_idx = {"x": 0, "y": 1, "z": 2}
     controllers = list(per)
     fig = plt.figure(figsize=(4 * len(controllers), 4 + 3 * len(planes)))
     for j, c in enumerate(controllers):
-        pts = np.concatenate([log.arrays["contact_pos_obj"] for log in per[c]]) if per[c] else np.zeros((0, 3))
+        pts = (
+            np.concatenate([log.arrays["contact_pos_obj"] for log in per[c]]) if per[c] else np.zeros((0, 3))
+        )
         bodies = np.concatenate([log.arrays["contact_body"] for log in per[c]]) if per[c] else np.zeros(0)
         ax = fig.add_subplot(1 + len(planes), len(controllers), j + 1, projection="3d")
         ax.scatter(pts[:, 0] * 1000, pts[:, 1] * 1000, pts[:, 2] * 1000, c=bodies, s=3, cmap="tab10")
@@ -81,8 +88,14 @@ def force_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
     width = 0.38
     for k, key in enumerate(("max_contact_force", "mean_contact_force")):
         vals = [[log.metrics[key] for log in per[c]] for c in controllers]
-        ax.bar(np.arange(len(controllers)) + (k - 0.5) * width, [np.mean(v) for v in vals], width,
-               yerr=[np.std(v) for v in vals], label=key.split("_")[0], capsize=3)
+        ax.bar(
+            np.arange(len(controllers)) + (k - 0.5) * width,
+            [np.mean(v) for v in vals],
+            width,
+            yerr=[np.std(v) for v in vals],
+            label=key.split("_")[0],
+            capsize=3,
+        )
     ax.set_xticks(range(len(controllers)), controllers)
     ax.set_ylabel("contact force [N]")
     ax.legend()
@@ -92,7 +105,10 @@ def force_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
 
 
 def cap_lines_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
-    """capLines: first two PCA components of stiffness and feedforward (adaptive), with reference vs real joints."""
+    """capLines: first two PCA components of stiffness and feedforward, reference vs real joints.
+
+    Uses the adaptive controller's first episode (the others when it is absent).
+    """
     logs = per.get("adaptive") or next(iter(per.values()))
     log = logs[0]
     a = log.arrays
