@@ -14,6 +14,7 @@ Schema (units SI, angles rad, positions in the hand's base frame = MuJoCo world 
     hand:
       gravity: [0, -9.81, 0]      # gravity in the base frame: sets the mounting (palm down here)
       initial_pose: {rh_THJ4: 0.5}    # joints not named are 0 (clipped into the limits)
+      fixed_joints: [rh_WRJ2, rh_WRJ1]  # held at their initial value (default: the wrist)
     scene: scenes/grasp_ball.xml  # MJCF fragment, relative to this file
     objects: [ball]               # bodies whose pose is logged; the first is "the" object
     duration: 6.5                 # [s]
@@ -75,7 +76,8 @@ TOP_KEYS = {
     "success",
 }
 REQUIRED_TOP = {"name", "version", "hand", "scene", "objects", "duration", "demonstrator", "success"}
-HAND_KEYS = {"gravity", "initial_pose"}
+HAND_KEYS = {"gravity", "initial_pose", "fixed_joints"}
+DEFAULT_FIXED_JOINTS = ("rh_WRJ2", "rh_WRJ1")  # the seed fixes the wrist
 KEYFRAME_KEYS = {"t", "joints", "tips", "relative_to"}
 TELEOP_KEYS = {"bias_std", "noise_std", "rate_hz", "latency"}
 EVENT_KEYS = {"t", "remove_support"}
@@ -137,6 +139,7 @@ class ScenarioSpec:
     fingers: tuple[str, ...]
     gravity: tuple[float, float, float]
     initial_pose: dict[str, float]
+    fixed_joints: tuple[str, ...]
     scene_path: Path
     objects: tuple[str, ...]
     duration: float
@@ -246,6 +249,9 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
     hand = _check_keys(path, "hand", raw["hand"], HAND_KEYS, {"gravity"})
     gravity = _vector(path, "hand.gravity", hand["gravity"], 3)
     initial_pose = _joint_values(path, "hand.initial_pose", hand.get("initial_pose"))
+    fixed = hand.get("fixed_joints", list(DEFAULT_FIXED_JOINTS))
+    if not isinstance(fixed, list) or not all(isinstance(j, str) for j in fixed):
+        raise ScenarioError(path, "hand.fixed_joints", f"expected a list of joint names, got {fixed!r}")
 
     scene_path = resolve_inside(path.parent, raw["scene"], path, "scene")
     objects = raw["objects"]
@@ -315,6 +321,7 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         fingers=fingers,
         gravity=gravity,  # type: ignore[arg-type]
         initial_pose=initial_pose,
+        fixed_joints=tuple(fixed),
         scene_path=scene_path,
         objects=tuple(objects),
         duration=duration,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from compliant_hand.exceptions import UnknownNameError
 from compliant_hand.hand_model import HandModel
 from compliant_hand.scenarios.demonstrator import Reference, TeleopTargets, finger_joints, resolve_keyframes
 from compliant_hand.scenarios.scenario import ScenarioError, ScenarioSpec
@@ -29,7 +30,19 @@ class Task:
         self.spec = spec
         self.coupling = coupling
         self.hand = HandModel.shadow_hand(gravity=spec.gravity)
-        self.sim = HandSim(self.hand, build_scene(self.hand, spec.scene_xml(), coupling=coupling))
+        q0 = self.hand.neutral()
+        for name, value in spec.initial_pose.items():
+            try:
+                q0[self.hand.joint_index(name)] = value
+            except UnknownNameError as exc:
+                raise ScenarioError(spec.path, f"hand.initial_pose.{name}", str(exc)) from None
+        self.q0 = np.clip(q0, self.hand.lower, self.hand.upper)
+        try:
+            fixed = {j: float(self.q0[self.hand.joint_index(j)]) for j in spec.fixed_joints}
+        except UnknownNameError as exc:
+            raise ScenarioError(spec.path, "hand.fixed_joints", str(exc)) from None
+        model = build_scene(self.hand, spec.scene_xml(), coupling=coupling, fixed_joints=fixed)
+        self.sim = HandSim(self.hand, model)
         model = self.sim.model
         self.object_ids = []
         for name in spec.objects:
@@ -59,10 +72,6 @@ class Task:
         self._conaffinity0 = model.geom_conaffinity.copy()
         self._rgba0 = model.geom_rgba.copy()
 
-        q0 = self.hand.neutral()
-        for name, value in spec.initial_pose.items():
-            q0[self.hand.joint_index(name)] = value
-        self.q0 = np.clip(q0, self.hand.lower, self.hand.upper)
         self.reset()
         positions = {
             n: self.sim.data.xpos[i].copy() for n, i in zip(spec.objects, self.object_ids, strict=True)

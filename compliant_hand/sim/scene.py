@@ -177,6 +177,7 @@ def build_scene(
     *,
     coupling: str = "none",
     timestep: float = DEFAULT_TIMESTEP,
+    fixed_joints: dict[str, float] | None = None,
 ) -> mujoco.MjModel:
     """Compile the hand attached into a task scene.
 
@@ -189,8 +190,16 @@ def build_scene(
             silently turn a hinge range of 1.2 rad into 1.2°). ``None`` gives the bare hand.
         coupling: ``"none"`` or ``"j0"``.
         timestep: simulation step [s].
+        fixed_joints: hand joints held at a value [rad] by a MuJoCo joint equality
+            constraint (the seed fixes the wrist); their motors still exist, so the
+            controller's torque on them is simply resisted by the constraint.
     """
     hand_spec = build_hand_spec(hand, coupling=coupling, timestep=timestep)
+    for name, value in (fixed_joints or {}).items():
+        hand.joint_index(name)  # raises UnknownNameError listing the joints
+        eq = hand_spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=name)
+        eq.name = f"fix_{name}"
+        eq.data[:5] = [float(value), 0.0, 0.0, 0.0, 0.0]
     if scene_xml is None:
         return hand_spec.compile()
     try:
