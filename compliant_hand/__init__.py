@@ -4,6 +4,15 @@ Pinocchio supplies the hand's dynamics (:class:`HandModel`), the controllers tur
 targets into torques, MuJoCo executes them in task scenarios.
 """
 
+from compliant_hand.controllers import (
+    AdaptiveImpedanceController,
+    Controller,
+    ControlOutput,
+    FixedImpedanceController,
+    PositionController,
+    TargetFilter,
+    make_controller,
+)
 from compliant_hand.exceptions import (
     CompliantHandError,
     InvalidParameterError,
@@ -13,15 +22,6 @@ from compliant_hand.exceptions import (
     UnknownNameError,
 )
 from compliant_hand.hand_model import HandModel
-from compliant_hand.controllers import (
-    AdaptiveImpedanceController,
-    ControlOutput,
-    Controller,
-    FixedImpedanceController,
-    PositionController,
-    TargetFilter,
-    make_controller,
-)
 
 __version__ = "0.1.0"
 

@@ -197,7 +197,9 @@ def build_scene(
     hand_spec = build_hand_spec(hand, coupling=coupling, timestep=timestep)
     for name, value in (fixed_joints or {}).items():
         hand.joint_index(name)  # raises UnknownNameError listing the joints
-        eq = hand_spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=name)
+        eq = hand_spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=name
+        )
         eq.name = f"fix_{name}"
         eq.data[:5] = [float(value), 0.0, 0.0, 0.0, 0.0]
     if scene_xml is None:
