@@ -13,7 +13,15 @@ from compliant_hand.vision.dataset import build_dataset, load_split, split_of
 
 
 def test_split_is_by_subject():
-    assert [split_of(s) for s in (0, 1, 2, 9, 10, 11, 23)] == ["test", "val", "train", "train", "test", "val", "train"]
+    assert [split_of(s) for s in (0, 1, 2, 9, 10, 11, 23)] == [
+        "test",
+        "val",
+        "train",
+        "train",
+        "test",
+        "val",
+        "train",
+    ]
 
 
 def test_build_resume_and_load(tmp_path):
@@ -39,7 +47,9 @@ def test_build_resume_and_load(tmp_path):
     assert m2["frames"] == 6 and sorted(m2["shards"]) == ["0", "1"]
     assert (out / "shard_00000.npz").stat().st_mtime_ns == before0  # finished shard untouched
     b = load_npz(out / "shard_00001.npz")
-    assert np.array_equal(a["human"], b["human"]) and np.array_equal(a["joints"], b["joints"])  # deterministic
+    assert np.array_equal(a["human"], b["human"]) and np.array_equal(
+        a["joints"], b["joints"]
+    )  # deterministic
     assert not list(out.glob("*.tmp"))
     test = load_split(out, "test")
     assert np.all(test["subject"] == 0) and len(test["joints"]) == 3

@@ -76,13 +76,16 @@ def test_nan_pixels_are_missing_not_poison():
     assert np.all(np.isfinite(out))
 
 
-@pytest.mark.parametrize("bad", [
-    np.zeros((120, 120), np.uint16),
-    np.zeros((120, 120), np.int64),
-    np.zeros((120, 120, 3), np.float32),
-    np.zeros((8, 8), np.float32),
-    [[0.3] * 20] * 20,
-])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.zeros((120, 120), np.uint16),
+        np.zeros((120, 120), np.int64),
+        np.zeros((120, 120, 3), np.float32),
+        np.zeros((8, 8), np.float32),
+        [[0.3] * 20] * 20,
+    ],
+)
 def test_wrong_type_shape_dtype_raise(bad):
     with pytest.raises(R.InvalidImageError):
         R.preprocess(bad)

@@ -50,7 +50,9 @@ def test_shapes_and_parameter_budget(ranges):
         e, y = net.human(torch.zeros(3, 1, 100, 100))
     assert q.shape == (3, 22) and e.shape == (3, 128) and y.shape == (3, 22)
     lo, hi = (torch.as_tensor(r) for r in ranges)
-    assert torch.allclose(net.to_rad(torch.zeros(1, 22)), lo[None]) and torch.allclose(net.to_rad(torch.ones(1, 22)), hi[None])
+    assert torch.allclose(net.to_rad(torch.zeros(1, 22)), lo[None]) and torch.allclose(
+        net.to_rad(torch.ones(1, 22)), hi[None]
+    )
 
 
 def test_eval_mode_is_deterministic(ranges):
@@ -70,8 +72,14 @@ def test_two_batch_training_step_decreases_loss(ranges, kind):
     net = TeachNet(*ranges, model=kind)
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     g = torch.Generator().manual_seed(1)
-    batches = [(torch.rand(16, 1, 100, 100, generator=g) * 2 - 1, torch.rand(16, 1, 100, 100, generator=g) * 2 - 1,
-                torch.rand(16, 22, generator=g)) for _ in range(2)]
+    batches = [
+        (
+            torch.rand(16, 1, 100, 100, generator=g) * 2 - 1,
+            torch.rand(16, 1, 100, 100, generator=g) * 2 - 1,
+            torch.rand(16, 22, generator=g),
+        )
+        for _ in range(2)
+    ]
 
     def total():
         net.eval()
@@ -103,7 +111,9 @@ def _saved(tmp_path, ranges) -> tuple[Path, TeachNet]:
 
     torch.manual_seed(0)
     net = TeachNet(*ranges).eval()
-    path = save_checkpoint(net, tmp_path / "ck.safetensors", {"preprocess": PREPROCESS_VERSION, "data_version": "x"})
+    path = save_checkpoint(
+        net, tmp_path / "ck.safetensors", {"preprocess": PREPROCESS_VERSION, "data_version": "x"}
+    )
     return path, net
 
 
@@ -176,7 +186,9 @@ def test_shipped_checkpoint_beats_stated_error_on_committed_test_set():
     from compliant_hand.vision.train import predict
 
     data = load_npz(TESTSET)
-    assert len(set(data["subject"].tolist()) & set(range(1, 100, 10))) == 0  # only test subjects (id % 10 == 0)
+    assert (
+        len(set(data["subject"].tolist()) & set(range(1, 100, 10))) == 0
+    )  # only test subjects (id % 10 == 0)
     net, meta = load_checkpoint(SHIPPED)
     assert meta["model"] == "two_branch" and meta["data_version"] == "teachnet-synth-v2"
     m = metrics(predict(net, data["human"]), data["joints"])

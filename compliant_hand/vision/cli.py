@@ -13,11 +13,15 @@ def _dataset(args: argparse.Namespace) -> int:
     from compliant_hand.vision.dataset import build_dataset
 
     t0 = time.time()
-    m = build_dataset(args.out, args.pairs, workers=args.workers, per_subject=args.per_subject, seed=args.seed)
+    m = build_dataset(
+        args.out, args.pairs, workers=args.workers, per_subject=args.per_subject, seed=args.seed
+    )
     splits: dict[str, int] = {}
     for v in m["shards"].values():
         splits[v["split"]] = splits.get(v["split"], 0) + v["frames"]
-    print(f"{m['frames']} pairs in {len(m['shards'])} shards ({splits}) in {args.out}; {time.time() - t0:.0f} s")
+    print(
+        f"{m['frames']} pairs in {len(m['shards'])} shards ({splits}) in {args.out}; {time.time() - t0:.0f} s"
+    )
     return 0
 
 
@@ -25,10 +29,19 @@ def _train(args: argparse.Namespace) -> int:
     from compliant_hand.vision.train import train
 
     t0 = time.time()
-    meta = train(args.data, args.out, epochs=args.epochs, seed=args.seed, model=args.model, threads=args.threads,
-                 max_train=args.max_train)
-    print(f"best val MAE {meta['metrics']['val_mae']:.4f} rad at epoch {meta['metrics']['best_epoch']}; "
-          f"checkpoint {Path(args.out) / 'best.safetensors'}; {time.time() - t0:.0f} s this call")
+    meta = train(
+        args.data,
+        args.out,
+        epochs=args.epochs,
+        seed=args.seed,
+        model=args.model,
+        threads=args.threads,
+        max_train=args.max_train,
+    )
+    print(
+        f"best val MAE {meta['metrics']['val_mae']:.4f} rad at epoch {meta['metrics']['best_epoch']}; "
+        f"checkpoint {Path(args.out) / 'best.safetensors'}; {time.time() - t0:.0f} s this call"
+    )
     return 0
 
 
@@ -47,7 +60,11 @@ def _eval(args: argparse.Namespace) -> int:
         results["baseline"] = evaluate_checkpoint(args.baseline, d["human"], d["joints"])
     print(f"{len(d['joints'])} frames ({args.split} subjects of {args.data}); MAE [rad] per joint")
     print(format_table(results))
-    out = Path(args.json) if args.json else Path(args.checkpoint).with_name(Path(args.checkpoint).stem + "_eval.json")
+    out = (
+        Path(args.json)
+        if args.json
+        else Path(args.checkpoint).with_name(Path(args.checkpoint).stem + "_eval.json")
+    )
     atomic_write_json(out, {"data": str(args.data), "split": args.split, **results})
     print(f"wrote {out}")
     return 0

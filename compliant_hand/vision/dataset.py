@@ -93,8 +93,14 @@ def generate_shard(seed: int, subject: int, n: int) -> tuple[dict, dict]:
         out["tip_error"].append(np.float32(res.tip_error))
     arrays = {k: np.stack(v) if v else np.zeros((0,)) for k, v in out.items()}
     arrays["subject"] = np.full(len(out["joints"]), subject, dtype=np.int32)
-    info = {"subject": subject, "frames": len(out["joints"]), "attempts": attempts, "dropped": dropped,
-            "split": split_of(subject), "shape": shape.to_dict()}
+    info = {
+        "subject": subject,
+        "frames": len(out["joints"]),
+        "attempts": attempts,
+        "dropped": dropped,
+        "split": split_of(subject),
+        "shape": shape.to_dict(),
+    }
     return arrays, info
 
 
@@ -108,17 +114,30 @@ def _job(args):
     return info
 
 
-def build_dataset(out: str | Path, pairs: int, *, workers: int = 1, per_subject: int = 200, seed: int = 0,
-                  progress: bool = True) -> dict:
+def build_dataset(
+    out: str | Path,
+    pairs: int,
+    *,
+    workers: int = 1,
+    per_subject: int = 200,
+    seed: int = 0,
+    progress: bool = True,
+) -> dict:
     """Generate (or resume) a dataset of about ``pairs`` frames in ``out``; returns the manifest."""
     if pairs < 1 or per_subject < 1 or workers < 1:
-        raise InvalidParameterError(f"pairs, per_subject and workers must be >= 1, got {pairs}, {per_subject}, {workers}")
+        raise InvalidParameterError(
+            f"pairs, per_subject and workers must be >= 1, got {pairs}, {per_subject}, {workers}"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     mpath = out / "manifest.json"
     n_subjects = -(-pairs // per_subject)
-    config = {"data_version": DATA_VERSION, "seed": seed, "per_subject": per_subject,
-              "joints": list(TEACHNET_JOINTS)}
+    config = {
+        "data_version": DATA_VERSION,
+        "seed": seed,
+        "per_subject": per_subject,
+        "joints": list(TEACHNET_JOINTS),
+    }
     from compliant_hand.vision.render import PREPROCESS_VERSION
 
     config["preprocess"] = PREPROCESS_VERSION
@@ -130,7 +149,9 @@ def build_dataset(out: str | Path, pairs: int, *, workers: int = 1, per_subject:
     else:
         manifest = dict(config, shards={})
     done = {int(k) for k, v in manifest["shards"].items() if (out / v["file"]).exists()}
-    todo = [(seed, s, per_subject, str(out / f"shard_{s:05d}.npz")) for s in range(n_subjects) if s not in done]
+    todo = [
+        (seed, s, per_subject, str(out / f"shard_{s:05d}.npz")) for s in range(n_subjects) if s not in done
+    ]
     manifest["subjects"] = n_subjects
     bar = None
     if progress:
@@ -167,10 +188,14 @@ def load_split(data: str | Path, split: str, *, max_frames: int | None = None) -
     data = Path(data)
     mpath = data / "manifest.json"
     if not mpath.exists():
-        raise ModelLoadError(f"{data}: no manifest.json (make the data with `compliant-hand teachnet dataset`)")
+        raise ModelLoadError(
+            f"{data}: no manifest.json (make the data with `compliant-hand teachnet dataset`)"
+        )
     manifest = json.loads(mpath.read_text())
     if manifest.get("joints") != list(TEACHNET_JOINTS):
-        raise ModelLoadError(f"{mpath}: joint order {manifest.get('joints')} differs from {list(TEACHNET_JOINTS)}")
+        raise ModelLoadError(
+            f"{mpath}: joint order {manifest.get('joints')} differs from {list(TEACHNET_JOINTS)}"
+        )
     parts = []
     for key in sorted(manifest["shards"], key=int):
         info = manifest["shards"][key]

@@ -20,7 +20,9 @@ def metrics(pred: np.ndarray, target: np.ndarray) -> dict:
         "per_joint_mae": {n: round(float(v), 5) for n, v in zip(TEACHNET_JOINTS, err.mean(axis=0))},
         "mean": round(float(err.mean()), 5),
         "acc": {f"{t:.1f}": round(float(np.mean(worst < t)), 5) for t in THRESHOLDS},
-        "mean_frame_error_acc": {f"{t:.1f}": round(float(np.mean(err.mean(axis=1) < t)), 5) for t in THRESHOLDS},
+        "mean_frame_error_acc": {
+            f"{t:.1f}": round(float(np.mean(err.mean(axis=1) < t)), 5) for t in THRESHOLDS
+        },
     }
 
 

@@ -22,7 +22,7 @@ TeachNet is meant to bridge.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, asdict
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -30,9 +30,27 @@ from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 KEYPOINT_NAMES = (
-    "wrist", "TMCP", "IMCP", "MMCP", "RMCP", "PMCP",
-    "TPIP", "TDIP", "TTIP", "IPIP", "IDIP", "ITIP", "MPIP", "MDIP", "MTIP",
-    "RPIP", "RDIP", "RTIP", "PPIP", "PDIP", "PTIP",
+    "wrist",
+    "TMCP",
+    "IMCP",
+    "MMCP",
+    "RMCP",
+    "PMCP",
+    "TPIP",
+    "TDIP",
+    "TTIP",
+    "IPIP",
+    "IDIP",
+    "ITIP",
+    "MPIP",
+    "MDIP",
+    "MTIP",
+    "RPIP",
+    "RDIP",
+    "RTIP",
+    "PPIP",
+    "PDIP",
+    "PTIP",
 )
 N_KEYPOINTS = 21
 N_POSE = 20
@@ -192,9 +210,13 @@ KEY_POSES = {
     "point": _keypose(((5, 5, 3), (85, 100, 60), (85, 100, 60), (85, 100, 60)), (15, 40, 30, 30)),
     "pinch": _keypose(((45, 45, 30), (20, 15, 10), (15, 10, 8), (10, 8, 5)), (45, 35, 20, 20)),
     "tripod": _keypose(((45, 45, 30), (45, 50, 30), (10, 10, 5), (10, 10, 5)), (45, 35, 25, 25)),
-    "power_ball": _keypose(((45, 50, 35), (45, 55, 35), (45, 50, 35), (45, 45, 30)), (50, 25, 20, 25), (-8, 0, 5, 12)),
+    "power_ball": _keypose(
+        ((45, 50, 35), (45, 55, 35), (45, 50, 35), (45, 45, 30)), (50, 25, 20, 25), (-8, 0, 5, 12)
+    ),
     "cylinder": _keypose(((65, 70, 45),) * 4, (40, 35, 30, 30)),
-    "victory": _keypose(((5, 5, 3), (5, 5, 3), (85, 100, 60), (85, 100, 60)), (20, 40, 35, 35), (15, -10, 0, 0)),
+    "victory": _keypose(
+        ((5, 5, 3), (5, 5, 3), (85, 100, 60), (85, 100, 60)), (20, 40, 35, 35), (15, -10, 0, 0)
+    ),
     "spread": _keypose(((0, 0, 0),) * 4, (0, -10, 0, 0), (18, 3, -12, -18)),
     "hook": _keypose(((10, 90, 60),) * 4, (5, 0, 5, 5)),
     "lateral_pinch": _keypose(((70, 80, 45),) * 4, (5, 20, 20, 25)),
@@ -221,16 +243,16 @@ def sample_pose(rng: np.random.Generator) -> np.ndarray:
         raw = rng.uniform(POSE_LOWER, POSE_UPPER)
         pose = raw.copy()
         for i in range(1, 4):
-            pose[4 * i + 1 : 4 * i + 3] = 0.6 * pose[4 * (i - 1) + 1 : 4 * (i - 1) + 3] + 0.4 * raw[4 * i + 1 : 4 * i + 3]
+            pose[4 * i + 1 : 4 * i + 3] = (
+                0.6 * pose[4 * (i - 1) + 1 : 4 * (i - 1) + 3] + 0.4 * raw[4 * i + 1 : 4 * i + 3]
+            )
     for i in range(4):  # DIP follows PIP (~2/3) with noise
         pose[4 * i + 3] = (2.0 / 3.0) * pose[4 * i + 2] + rng.normal(0, _D(7))
     return np.clip(pose, POSE_LOWER, POSE_UPPER)
 
 
 # ---- geometry for rendering: (name, kind, keypoint a, keypoint b) ----
-SEGMENTS = tuple(
-    [(f"{f}_{k}", f, CHAINS[f][k], CHAINS[f][k + 1]) for f in FINGERS for k in range(3)]
-)
+SEGMENTS = tuple([(f"{f}_{k}", f, CHAINS[f][k], CHAINS[f][k + 1]) for f in FINGERS for k in range(3)])
 
 
 def capsules(shape: HandShape, kp: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, float]]:

@@ -110,7 +110,7 @@ _CHOSEN: list[str] = []
 
 def _make_renderer(model: mujoco.MjModel, size: int) -> mujoco.Renderer:
     errors = []
-    for name in (_CHOSEN or _backends()):
+    for name in _CHOSEN or _backends():
         try:
             if not _USER_GL:
                 _use_backend(name)
@@ -267,12 +267,15 @@ def check_depth(depth) -> np.ndarray:
     if depth.dtype not in (np.float32, np.float64):
         raise InvalidImageError(f"depth must be float32/float64 metres, got dtype {depth.dtype}")
     if depth.ndim != 2 or min(depth.shape) < 16:
-        raise InvalidImageError(f"depth must be a 2-D image of at least 16x16 pixels, got shape {depth.shape}")
+        raise InvalidImageError(
+            f"depth must be a 2-D image of at least 16x16 pixels, got shape {depth.shape}"
+        )
     return depth
 
 
-def find_crop(depth: np.ndarray, *, max_depth: float = MAX_DEPTH, margin: int = MARGIN_PX,
-              min_pixels: int = MIN_PIXELS) -> Crop | None:
+def find_crop(
+    depth: np.ndarray, *, max_depth: float = MAX_DEPTH, margin: int = MARGIN_PX, min_pixels: int = MIN_PIXELS
+) -> Crop | None:
     """The crop box and reference depth, or ``None`` if no hand is in range."""
     depth = check_depth(depth)
     with np.errstate(invalid="ignore"):
@@ -305,8 +308,15 @@ def resize_bilinear(img: np.ndarray, out: int) -> np.ndarray:
     return rows[:, i0] * (1 - w)[None, :] + rows[:, i1] * w[None, :]
 
 
-def preprocess(depth: np.ndarray, *, max_depth: float = MAX_DEPTH, margin: int = MARGIN_PX,
-               size: int = CROP_SIZE, min_pixels: int = MIN_PIXELS, return_crop: bool = False):
+def preprocess(
+    depth: np.ndarray,
+    *,
+    max_depth: float = MAX_DEPTH,
+    margin: int = MARGIN_PX,
+    size: int = CROP_SIZE,
+    min_pixels: int = MIN_PIXELS,
+    return_crop: bool = False,
+):
     """Depth image [m] -> TeachNet input (size x size float32 in [-1, 1]) or ``None`` (no hand).
 
     Raises :class:`InvalidImageError` for a wrong type, dtype or shape. NaN and inf pixels

@@ -293,7 +293,9 @@ class Retargeter:
         mcps = [ids[0] for ids in CHAINS.values()]
         rel = (kp_s[tips] - kp_s[mcps]) - (g[tips] - g[mcps])  # relative to the knuckles (LFJ5 moves one)
         tip_err = float(np.mean(np.linalg.norm(rel, axis=1)))
-        return RetargetResult(q=q, q22=q22.copy(), cost=cost, tip_error=tip_err, collides=collides, iterations=iters)
+        return RetargetResult(
+            q=q, q22=q22.copy(), cost=cost, tip_error=tip_err, collides=collides, iterations=iters
+        )
 
 
 def retarget(keypoints: np.ndarray, hand: HandModel | None = None) -> np.ndarray:

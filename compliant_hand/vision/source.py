@@ -46,8 +46,18 @@ class TeachNetTargetSource:
 
     name = "teachnet"
 
-    def __init__(self, checkpoint: str | Path | None = None, hand=None, *, rate: float = 30.0, camera=None,
-                 shape=None, noise: bool = True, seed: int = 0, threads: int = 2):
+    def __init__(
+        self,
+        checkpoint: str | Path | None = None,
+        hand=None,
+        *,
+        rate: float = 30.0,
+        camera=None,
+        shape=None,
+        noise: bool = True,
+        seed: int = 0,
+        threads: int = 2,
+    ):
         import torch
 
         from compliant_hand.hand_model import HandModel
@@ -119,7 +129,9 @@ class TeachNetTargetSource:
         if not np.isfinite(t):
             raise InvalidStateError(f"t must be finite, got {t}")
         if t < self._last_t:
-            raise InvalidStateError(f"t went backwards ({t} < {self._last_t}); call reset() for a new episode")
+            raise InvalidStateError(
+                f"t went backwards ({t} < {self._last_t}); call reset() for a new episode"
+            )
         self._last_t = t
         if t + 1e-12 >= self._next_tick / self.rate:
             kp = self._keypoints(x)

@@ -6,10 +6,12 @@ weights; inference uses the human branch only)::
     1x100x100 -> conv5x5/2 (c0) -> maxpool3/2            -> c0 x 25 x 25
     4 residual stages: x1 = conv3x3/2(in->c); x2 = conv3x3(x1); relu(x1 + x2)
                        widths c1..c4                       -> c4 x 2 x 2
-    flatten -> FC 512? no: FC (4*c4 -> 256) BN ReLU -> FC 256 -> emb (128-d embedding)
-    head: FC emb -> 22 raw outputs y;  q = lo + y * (hi - lo)   [rad]
+    flatten -> FC (4*c4 -> 256) BN ReLU -> FC (256 -> 128): the 128-d embedding
+    head: FC 128 -> 22 raw outputs y;  q = lo + y * (hi - lo)   [rad]
 
-(every conv has BN + ReLU). Default widths 16/32/64/128/256: ~1.6 M parameters per branch.
+(every conv has BN + ReLU). Default widths 16/32/64/128/256: 1.48 M parameters per
+branch, ~13 MMAC per image (the original: ~12.5 M parameters, ~0.8 GMAC). One 3x3 conv
+per stage body instead of the original's two, to fit CPU training on 2 shared cores.
 
 Losses (TeachNet "Hard-Early"): joint MSE [rad] per branch + MSE between the human
 embedding and the *detached* robot embedding (weight ``w_cons``) + a joint-limit hinge
@@ -48,7 +50,9 @@ class CheckpointMismatchError(CompliantHandError):
 
 
 def _cbr(cin: int, cout: int, k: int, s: int) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(cin, cout, k, s, k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+    return nn.Sequential(
+        nn.Conv2d(cin, cout, k, s, k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True)
+    )
 
 
 class _Stage(nn.Module):
@@ -77,7 +81,11 @@ class Branch(nn.Module):
         with torch.no_grad():
             flat = self.trunk(torch.zeros(1, 1, 100, 100)).numel()
         self.encoder = nn.Sequential(
-            nn.Flatten(), nn.Linear(flat, 256, bias=False), nn.BatchNorm1d(256), nn.ReLU(inplace=True), nn.Linear(256, embed)
+            nn.Flatten(),
+            nn.Linear(flat, 256, bias=False),
+            nn.BatchNorm1d(256),
+            nn.ReLU(inplace=True),
+            nn.Linear(256, embed),
         )
         self.head = nn.Linear(embed, n_joints)
 
@@ -133,8 +141,11 @@ def save_checkpoint(net: TeachNet, path: str | Path, meta: dict, *, half: bool =
 
     path = Path(path)
     # inference needs the human branch only; the robot (teacher) branch stays in the run's last.*
-    state = {k: (v.half() if half and v.is_floating_point() and k not in ("lo", "hi") else v).contiguous().cpu()
-             for k, v in net.state_dict().items() if not k.startswith("robot.")}
+    state = {
+        k: (v.half() if half and v.is_floating_point() and k not in ("lo", "hi") else v).contiguous().cpu()
+        for k, v in net.state_dict().items()
+        if not k.startswith("robot.")
+    }
     atomic_write_bytes(path, save(state))
     sidecar = dict(meta)
     sidecar.update(
@@ -151,8 +162,9 @@ def save_checkpoint(net: TeachNet, path: str | Path, meta: dict, *, half: bool =
     return path
 
 
-def load_checkpoint(path: str | Path = SHIPPED, *, joints=TEACHNET_JOINTS, preprocess: str | None = None,
-                    hand=None) -> tuple[TeachNet, dict]:
+def load_checkpoint(
+    path: str | Path = SHIPPED, *, joints=TEACHNET_JOINTS, preprocess: str | None = None, hand=None
+) -> tuple[TeachNet, dict]:
     """Load a safetensors checkpoint and its sidecar (never pickle); eval mode, float32.
 
     Shipped checkpoints hold the human (student) branch only, so the returned net has
@@ -185,8 +197,11 @@ def load_checkpoint(path: str | Path = SHIPPED, *, joints=TEACHNET_JOINTS, prepr
     want = list(joints)
     have = list(meta.get("joints", []))
     if have != want:
-        diff = [f"#{i}: checkpoint {a!r} vs expected {b!r}" for i, (a, b) in
-                enumerate(zip(have + ["-"] * len(want), want + ["-"] * len(have))) if a != b]
+        diff = [
+            f"#{i}: checkpoint {a!r} vs expected {b!r}"
+            for i, (a, b) in enumerate(zip(have + ["-"] * len(want), want + ["-"] * len(have)))
+            if a != b
+        ]
         raise CheckpointMismatchError(f"{path.name}: joint order differs: " + "; ".join(diff[:6]))
     want_pre = PREPROCESS_VERSION if preprocess is None else preprocess
     if meta.get("preprocess") != want_pre:

@@ -26,7 +26,13 @@ import torch
 
 from compliant_hand.exceptions import InvalidParameterError, ModelLoadError
 from compliant_hand.io import atomic_write_bytes, atomic_write_json
-from compliant_hand.vision.teachnet import DEFAULT_WIDTHS, MODELS, TeachNet, human_branch_parameters, save_checkpoint
+from compliant_hand.vision.teachnet import (
+    DEFAULT_WIDTHS,
+    MODELS,
+    TeachNet,
+    human_branch_parameters,
+    save_checkpoint,
+)
 
 BATCH = 64
 LR = 1e-3
@@ -91,9 +97,19 @@ def predict(net: TeachNet, images_u8: np.ndarray, batch: int = 256) -> np.ndarra
     return np.concatenate(out)
 
 
-def train(data: str | Path, out: str | Path, *, epochs: int = 10, seed: int = 0, model: str = "two_branch",
-          threads: int = 2, widths=DEFAULT_WIDTHS, max_train: int | None = None, progress: bool = True,
-          w_cons: float = 1.0) -> dict:
+def train(
+    data: str | Path,
+    out: str | Path,
+    *,
+    epochs: int = 10,
+    seed: int = 0,
+    model: str = "two_branch",
+    threads: int = 2,
+    widths=DEFAULT_WIDTHS,
+    max_train: int | None = None,
+    progress: bool = True,
+    w_cons: float = 1.0,
+) -> dict:
     """Train (or resume) into ``out``; returns the final sidecar metadata."""
     from compliant_hand.vision.dataset import load_split
     from compliant_hand.vision.render import PREPROCESS_VERSION
@@ -108,7 +124,9 @@ def train(data: str | Path, out: str | Path, *, epochs: int = 10, seed: int = 0,
     tr = load_split(data, "train", max_frames=max_train)
     va = load_split(data, "val")
     if str(tr["manifest_preprocess"]) != PREPROCESS_VERSION:
-        raise ModelLoadError(f"{data}: made with preprocessing {tr['manifest_preprocess']}, expected {PREPROCESS_VERSION}")
+        raise ModelLoadError(
+            f"{data}: made with preprocessing {tr['manifest_preprocess']}, expected {PREPROCESS_VERSION}"
+        )
     lo, hi = joint_ranges()
     torch.manual_seed(seed)
     net = TeachNet(lo, hi, widths=widths, model=model)
@@ -116,14 +134,25 @@ def train(data: str | Path, out: str | Path, *, epochs: int = 10, seed: int = 0,
     n = len(tr["joints"])
     steps_per_epoch = n // BATCH
     total_steps = steps_per_epoch * epochs
-    config = {"data": str(data), "epochs": epochs, "seed": seed, "model": model, "widths": list(widths),
-              "batch": BATCH, "lr": LR, "train_frames": n, "w_cons": w_cons}
+    config = {
+        "data": str(data),
+        "epochs": epochs,
+        "seed": seed,
+        "model": model,
+        "widths": list(widths),
+        "batch": BATCH,
+        "lr": LR,
+        "train_frames": n,
+        "w_cons": w_cons,
+    }
     meta = {"config": config, "epoch": 0, "history": [], "best_val_mae": math.inf, "train_seconds": 0.0}
     last = out / "last"
     if last.with_suffix(".json").exists():
         old = _load_state(last, net, opt)
         if old["config"] != config:
-            raise InvalidParameterError(f"{out} holds a run with another configuration: {old['config']} != {config}")
+            raise InvalidParameterError(
+                f"{out} holds a run with another configuration: {old['config']} != {config}"
+            )
         meta = old
     human_all = torch.from_numpy(tr["human"])
     robot_all = torch.from_numpy(tr["robot"])
@@ -158,11 +187,19 @@ def train(data: str | Path, out: str | Path, *, epochs: int = 10, seed: int = 0,
         val_mae = float(np.mean(np.abs(pred - va["joints"])))
         meta["epoch"] = epoch + 1
         meta["train_seconds"] = round(meta["train_seconds"] + time.time() - t0, 1)
-        meta["history"].append({"epoch": epoch + 1, "val_mae": round(val_mae, 5),
-                                **{k: round(v / steps_per_epoch, 6) for k, v in sums.items()}})
+        meta["history"].append(
+            {
+                "epoch": epoch + 1,
+                "val_mae": round(val_mae, 5),
+                **{k: round(v / steps_per_epoch, 6) for k, v in sums.items()},
+            }
+        )
         if progress:
-            print(f"epoch {epoch + 1}/{epochs}: loss {sums['total'] / steps_per_epoch:.4f} val MAE {val_mae:.4f} rad "
-                  f"({meta['train_seconds']:.0f} s)", flush=True)
+            print(
+                f"epoch {epoch + 1}/{epochs}: loss {sums['total'] / steps_per_epoch:.4f} val MAE {val_mae:.4f} rad "
+                f"({meta['train_seconds']:.0f} s)",
+                flush=True,
+            )
         if val_mae < meta["best_val_mae"]:
             meta["best_val_mae"] = val_mae
             meta["best_epoch"] = epoch + 1
