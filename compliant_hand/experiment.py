@@ -35,7 +35,10 @@ def controller_config(name: str, config_dir: Path | None = None) -> dict:
         raise InvalidParameterError(
             f"no controller config {path}; controllers: {', '.join(CONTROLLER_NAMES)}"
         )
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise InvalidParameterError(f"{path}: invalid controller config YAML: {exc}") from None
     if not isinstance(data, dict):
         raise InvalidParameterError(f"{path}: expected a mapping of controller parameters")
     return data

@@ -182,12 +182,6 @@ def test_target_filter_valid_dt(seq, start):
         prev = out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="safety.py TargetFilter.filter does not validate dt: dt<0 moves the target by |v_max dt| "
-    "regardless of q_des, dt=NaN returns a NaN target "
-    "(fix: raise InvalidParameterError unless 0 <= dt < inf)",
-)
 @FUZZ
 @given(dt=st.one_of(st.floats(max_value=-1e-9), st.just(math.nan), st.just(-math.inf)))
 def test_target_filter_bad_dt_is_refused_or_harmless(dt):
@@ -262,34 +256,13 @@ def _load_text(text: str):
     return True
 
 
-def _known_scenario_bug(path, value, delete) -> bool:
-    """Inputs that hit the scenario-loader bugs pinned by the strict xfails below."""
-    if delete:
-        return False
-    if path == ("fingers",):
-        return value is None or isinstance(value, (int, float))
-    if path == ("events",):
-        return isinstance(value, (int, float)) and bool(value)
-    if path == ("success", "kind"):
-        return isinstance(value, (list, dict))
-    return False
-
-
 @settings(deadline=None, max_examples=60, suppress_health_check=list(HealthCheck))
 @given(path=st.sampled_from(ALL_PATHS), value=yaml_values, delete=st.booleans())
 def test_scenario_structural_mutations(path, value, delete):
-    assume(not _known_scenario_bug(path, value, delete))
     doc = _mutate(BASE, path, value, delete)
     _load_text(yaml.safe_dump(doc, allow_unicode=True))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=TypeError,
-    reason="scenario.py:222 tuple(raw.get('fingers', ...)), :267 'for ev in raw.get(\"events\")' and :273 "
-    "'success.get(\"kind\") not in SUCCESS_KINDS' raise a bare TypeError for a scalar fingers/events or an "
-    "unhashable success.kind; fix: check the type first and raise ScenarioError naming the key",
-)
 @pytest.mark.parametrize(
     ("path", "value"),
     [
@@ -300,8 +273,7 @@ def test_scenario_structural_mutations(path, value, delete):
         (("success", "kind"), [1, 2]),
     ],
 )
-def test_scenario_wrong_type_for_a_key_known_bug(path, value):
-    assert _known_scenario_bug(path, value, False)
+def test_scenario_wrong_type_for_a_key(path, value):
     _load_text(yaml.safe_dump(_mutate(BASE, path, value, False)))
 
 
@@ -324,8 +296,6 @@ def test_scenario_mutations_that_are_handled():
     failures = []
     for path in ALL_PATHS:
         for delete, value in [(True, None)] + [(False, v) for v in bad_values]:
-            if _known_scenario_bug(path, value, delete):
-                continue
             try:
                 _load_text(yaml.safe_dump(_mutate(BASE, path, value, delete)))
             except Exception as exc:  # noqa: BLE001 - collect, then report all at once

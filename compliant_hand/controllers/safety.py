@@ -129,6 +129,8 @@ class TargetFilter:
         Raises:
             InvalidStateError: ``q_des`` has the wrong shape or is not numeric.
         """
+        if not (0.0 <= dt < math.inf):  # also rejects NaN
+            raise InvalidParameterError(f"TargetFilter: dt must be finite and >= 0 [s], got {dt!r}")
         try:
             raw = np.asarray(q_des, dtype=np.float64)
         except (TypeError, ValueError) as exc:

@@ -241,7 +241,12 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
     version = raw["version"]
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
         raise ScenarioError(path, "version", f"expected an integer >= 1, got {version!r}")
-    fingers = tuple(raw.get("fingers", FINGERS))
+    fingers_raw = raw.get("fingers", list(FINGERS))
+    if not isinstance(fingers_raw, list):
+        raise ScenarioError(
+            path, "fingers", f"expected a list from {', '.join(FINGERS)}, got {fingers_raw!r}"
+        )
+    fingers = tuple(fingers_raw)
     for f in fingers:
         if f not in FINGERS:
             raise ScenarioError(path, "fingers", f"unknown finger {f!r}; allowed: {', '.join(FINGERS)}")
@@ -293,7 +298,10 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         latency=_number(path, "teleop.latency", teleop_raw.get("latency", 0.0), low=0.0, high=1.0),
     )
     events = []
-    for i, ev in enumerate(raw.get("events") or []):
+    events_raw = raw.get("events") or []
+    if not isinstance(events_raw, list):
+        raise ScenarioError(path, "events", f"expected a list of events, got {events_raw!r}")
+    for i, ev in enumerate(events_raw):
         where = f"events[{i}]"
         ev = _check_keys(path, where, ev, EVENT_KEYS, EVENT_KEYS)
         events.append(
@@ -301,7 +309,11 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         )
 
     success = raw["success"]
-    if not isinstance(success, dict) or success.get("kind") not in SUCCESS_KINDS:
+    if (
+        not isinstance(success, dict)
+        or not isinstance(success.get("kind"), str)
+        or success["kind"] not in SUCCESS_KINDS
+    ):
         raise ScenarioError(path, "success.kind", f"expected one of {', '.join(SUCCESS_KINDS)}")
     _check_keys(path, "success", success, SUCCESS_KINDS[success["kind"]], SUCCESS_KINDS[success["kind"]])
     for key, value in success.items():
