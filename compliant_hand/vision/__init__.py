@@ -1,5 +1,7 @@
-"""TeachNet for ``compliant_hand``: synthetic paired human/robot depth data, the two-branch
-network, training, evaluation and an image-driven target source.
+"""TeachNet for ``compliant_hand``: paired synthetic depth data, network, training, target source.
+
+Synthetic paired human/robot depth data, the two-branch network, training, evaluation
+and an image-driven target source.
 
 ``human_hand``, ``render`` and ``retarget`` are torch-free; ``teachnet``, ``train``,
 ``evaluate``, ``dataset`` (training side) and ``source`` need the ``vision`` extra (torch,

@@ -71,6 +71,7 @@ def _eval(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``teachnet`` subcommand (dataset / train / eval) to ``subparsers``."""
     p = subparsers.add_parser("teachnet", help="TeachNet: synthetic data, training, evaluation")
     sub = p.add_subparsers(dest="teachnet_command", required=True)
     d = sub.add_parser("dataset", help="generate paired human/robot depth data (resumable)")

@@ -39,6 +39,7 @@ SPLITS = ("train", "val", "test")
 
 
 def split_of(subject: int) -> str:
+    """The split of a subject id: ``test`` (id % 10 == 0), ``val`` (== 1) or ``train``."""
     return "test" if subject % 10 == 0 else "val" if subject % 10 == 1 else "train"
 
 

@@ -17,7 +17,9 @@ def metrics(pred: np.ndarray, target: np.ndarray) -> dict:
     worst = err.max(axis=1)
     return {
         "frames": int(len(err)),
-        "per_joint_mae": {n: round(float(v), 5) for n, v in zip(TEACHNET_JOINTS, err.mean(axis=0))},
+        "per_joint_mae": {
+            n: round(float(v), 5) for n, v in zip(TEACHNET_JOINTS, err.mean(axis=0), strict=True)
+        },
         "mean": round(float(err.mean()), 5),
         "acc": {f"{t:.1f}": round(float(np.mean(worst < t)), 5) for t in THRESHOLDS},
         "mean_frame_error_acc": {
@@ -27,6 +29,7 @@ def metrics(pred: np.ndarray, target: np.ndarray) -> dict:
 
 
 def evaluate_checkpoint(checkpoint: str | Path, images_u8: np.ndarray, joints: np.ndarray) -> dict:
+    """Load ``checkpoint`` (safetensors) and compute :func:`metrics` on uint8 images."""
     import torch
 
     from compliant_hand.vision.teachnet import load_checkpoint
@@ -41,6 +44,7 @@ def evaluate_checkpoint(checkpoint: str | Path, images_u8: np.ndarray, joints: n
 
 
 def format_table(results: dict[str, dict]) -> str:
+    """A per-joint MAE / mean / acc@t text table, one column per result."""
     names = list(results)
     lines = [f"{'joint':<10}" + "".join(f"{n:>14}" for n in names)]
     for j in TEACHNET_JOINTS:

@@ -98,6 +98,7 @@ class HandShape:
 
     @classmethod
     def average(cls) -> HandShape:
+        """The mean adult hand (length 0.185 m, no jitter)."""
         return cls.sample(None)
 
     @classmethod
@@ -143,6 +144,7 @@ class HandShape:
         )
 
     def to_dict(self) -> dict:
+        """Plain-dict form (JSON-serialisable)."""
         return asdict(self)
 
 
@@ -160,6 +162,7 @@ _THUMB_R0 = _thumb_rest()
 
 
 def check_pose(pose: np.ndarray) -> np.ndarray:
+    """Validate a 20-value human pose (shape, finiteness); returns it as float."""
     pose = np.asarray(pose, dtype=float)
     if pose.shape != (N_POSE,):
         raise InvalidStateError(f"human pose must have shape ({N_POSE},), got {pose.shape}")
@@ -197,7 +200,7 @@ def keypoints(shape: HandShape, pose: np.ndarray) -> np.ndarray:
 
 def _keypose(idx_mid_ring_pinky: tuple, thumb: tuple, abd: tuple = (0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
     out = []
-    for a, (m, p, d) in zip(abd, idx_mid_ring_pinky):
+    for a, (m, p, d) in zip(abd, idx_mid_ring_pinky, strict=False):
         out += [_D(a), _D(m), _D(p), _D(d)]
     return np.array(out + [_D(v) for v in thumb])
 
@@ -289,6 +292,7 @@ def palm_box(shape: HandShape, kp: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 
 
 def validate_keypoints(kp: np.ndarray) -> np.ndarray:
+    """Validate (21, 3) finite keypoints; returns them as float."""
     kp = np.asarray(kp, dtype=float)
     if kp.shape != (N_KEYPOINTS, 3):
         raise InvalidStateError(f"keypoints must have shape ({N_KEYPOINTS}, 3), got {kp.shape}")
@@ -298,6 +302,7 @@ def validate_keypoints(kp: np.ndarray) -> np.ndarray:
 
 
 def check_shape_param(value: float, lo: float, hi: float, name: str) -> float:
+    """Raise InvalidParameterError unless ``lo <= value <= hi``."""
     if not lo <= value <= hi:
         raise InvalidParameterError(f"{name} must be in [{lo}, {hi}], got {value}")
     return value

@@ -65,6 +65,7 @@ class Camera:
     elevation: float = 0.0
 
     def mjv(self) -> mujoco.MjvCamera:
+        """This camera as a MuJoCo free camera."""
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.lookat[:] = self.lookat
@@ -72,6 +73,7 @@ class Camera:
         return cam
 
     def as_array(self) -> np.ndarray:
+        """(lookat x, y, z, distance, azimuth, elevation) as float32."""
         return np.array([*self.lookat, self.distance, self.azimuth, self.elevation], dtype=np.float32)
 
 
@@ -186,6 +188,7 @@ class HumanRenderer(_DepthRenderer):
         self.shape = hh.HandShape.average()
 
     def set_shape(self, shape: hh.HandShape) -> None:
+        """Use ``shape`` (one subject's geometry) for the next renders."""
         self.shape = shape
 
     def render(self, kp_hand: np.ndarray, camera: Camera, wrist: np.ndarray = HUMAN_WRIST) -> np.ndarray:
@@ -227,6 +230,7 @@ class RobotRenderer(_DepthRenderer):
         self.nq = len(hand.joint_names)
 
     def render(self, q: np.ndarray, camera: Camera) -> np.ndarray:
+        """Depth [m] (size x size, 0 = nothing hit) of the hand at ``q`` (HandModel order)."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,) or not np.all(np.isfinite(q)):
             raise InvalidParameterError(f"q must be a finite ({self.nq},) vector, got shape {q.shape}")
@@ -344,4 +348,5 @@ def to_uint8(img: np.ndarray) -> np.ndarray:
 
 
 def from_uint8(img: np.ndarray) -> np.ndarray:
+    """uint8 0..255 image -> float32 in [-1, 1]."""
     return img.astype(np.float32) / 127.5 - 1.0

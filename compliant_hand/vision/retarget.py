@@ -67,6 +67,8 @@ def wrist_frame(kp: np.ndarray) -> np.ndarray:
 
 @dataclass
 class RetargetResult:
+    """One retargeted frame."""
+
     q: np.ndarray  # (24,) HandModel order, wrist 0
     q22: np.ndarray  # (22,) TEACHNET_JOINTS order
     cost: float  # weighted squared residual at the solution
@@ -102,7 +104,7 @@ class Retargeter:
         self.fid_wrist = fid("rh_wrist")
         self.fids = {f: [fid(n) for n in names_] for f, names_ in _SHADOW_FRAMES.items()}
         for f, ids in self.fids.items():
-            for n, i in zip(_SHADOW_FRAMES[f], ids):
+            for n, i in zip(_SHADOW_FRAMES[f], ids, strict=False):
                 if i >= self.model.nframes:
                     raise InvalidParameterError(f"hand model has no frame {n!r}")
         kp0 = self.shadow_keypoints(np.zeros(self.hand.nq))
@@ -131,6 +133,7 @@ class Retargeter:
 
     # ---- forward side ----
     def full_q(self, q22: np.ndarray) -> np.ndarray:
+        """The (nq,) HandModel configuration with these 22 finger joints and the wrist at 0."""
         q = np.zeros(self.hand.nq)
         q[self.active] = q22
         return q
@@ -141,7 +144,7 @@ class Retargeter:
         kp = np.zeros((21, 3))
         kp[0] = self.data.oMf[self.fid_wrist].translation
         for f, ids in CHAINS.items():
-            for k, i in zip(ids, self.fids[f]):
+            for k, i in zip(ids, self.fids[f], strict=False):
                 kp[k] = self.data.oMf[i].translation
         return kp
 
@@ -226,7 +229,7 @@ class Retargeter:
         r, J = self._residual(q22, g, pairs)
         cost = float(r @ r)
         it = 0
-        for it in range(1, self.iterations + 1):
+        for it in range(1, self.iterations + 1):  # noqa: B007 (returned)
             H = J.T @ J
             step = np.linalg.solve(H + lam * (np.diag(np.diag(H)) + 1e-6 * np.eye(len(q22))), -J.T @ r)
             cand = np.clip(q22 + step, self.lower, self.upper)

@@ -82,6 +82,7 @@ class TeachNetTargetSource:
         self.reset()
 
     def reset(self) -> None:
+        """Forget the held frame, counters and noise state (start of an episode)."""
         self._rng = np.random.default_rng(self.seed)
         self._next_tick = 0  # index of the next camera frame
         self._last_t = -np.inf
@@ -98,7 +99,8 @@ class TeachNetTargetSource:
         if x.shape == (self._hh.N_KEYPOINTS, 3):
             return self._hh.validate_keypoints(x)
         raise InvalidStateError(
-            f"demonstrator input must be {self._hh.N_POSE} human joint angles or (21, 3) keypoints, got shape {x.shape}"
+            f"demonstrator input must be {self._hh.N_POSE} human joint angles or (21, 3) keypoints, "
+            f"got shape {x.shape}"
         )
 
     def _infer(self, image: np.ndarray | None) -> np.ndarray | None:

@@ -90,6 +90,7 @@ class Branch(nn.Module):
         self.head = nn.Linear(embed, n_joints)
 
     def forward(self, x):
+        """(embedding (B, 128), raw outputs (B, 22)) of a batch of images."""
         e = self.encoder(self.trunk(x))
         return e, self.head(e)
 
@@ -109,12 +110,15 @@ class TeachNet(nn.Module):
         self.register_buffer("hi", torch.as_tensor(np.asarray(hi), dtype=torch.float32))
 
     def to_rad(self, y):
+        """Raw outputs y -> joint angles q = lo + y (hi - lo) [rad]."""
         return self.lo + y * (self.hi - self.lo)
 
     def forward(self, human):
+        """Joint angles (B, 22) [rad] from the human branch."""
         return self.to_rad(self.human(human)[1])
 
     def losses(self, human, robot, target, w_cons: float = 1.0) -> dict:
+        """TeachNet's losses for one batch (dict of scalars; ``total`` is their sum)."""
         e_h, y_h = self.human(human)
         q_h = self.to_rad(y_h)
         out = {"joint_h": torch.mean((q_h - target) ** 2), "phys_h": self._hinge(q_h)}
@@ -132,6 +136,7 @@ class TeachNet(nn.Module):
 
 
 def human_branch_parameters(net: TeachNet) -> int:
+    """Number of parameters of the human (student) branch."""
     return sum(p.numel() for p in net.human.parameters())
 
 
@@ -171,6 +176,7 @@ def load_checkpoint(
     ``robot=None`` whatever ``meta["model"]`` (the training set-up) says.
 
     Args:
+        path: the ``.safetensors`` file; its sidecar is the same path with ``.json``.
         joints: the joint order the caller will read the outputs in.
         preprocess: the preprocessing version the caller uses (default: this package's).
         hand: optional HandModel; every checkpoint joint must exist in it (by name).
@@ -199,14 +205,15 @@ def load_checkpoint(
     if have != want:
         diff = [
             f"#{i}: checkpoint {a!r} vs expected {b!r}"
-            for i, (a, b) in enumerate(zip(have + ["-"] * len(want), want + ["-"] * len(have)))
+            for i, (a, b) in enumerate(zip(have + ["-"] * len(want), want + ["-"] * len(have), strict=False))
             if a != b
         ]
         raise CheckpointMismatchError(f"{path.name}: joint order differs: " + "; ".join(diff[:6]))
     want_pre = PREPROCESS_VERSION if preprocess is None else preprocess
     if meta.get("preprocess") != want_pre:
         raise CheckpointMismatchError(
-            f"{path.name}: preprocessing differs: checkpoint {meta.get('preprocess')!r} vs expected {want_pre!r}"
+            f"{path.name}: preprocessing differs: checkpoint {meta.get('preprocess')!r} "
+            f"vs expected {want_pre!r}"
         )
     if hand is not None:
         missing = [n for n in have if n not in hand.joint_names]

@@ -49,10 +49,12 @@ def joint_ranges(hand=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def to_tensor(img_u8: np.ndarray) -> torch.Tensor:
+    """uint8 images (B, 100, 100) -> float tensor (B, 1, 100, 100) in [-1, 1]."""
     return torch.from_numpy(img_u8).float().div_(127.5).sub_(1.0).unsqueeze(1)
 
 
 def augment(x: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
+    """Training augmentation of human images: one depth offset per image, a small shift."""
     B = x.shape[0]
     hand = x < 0.999
     off = (torch.rand(B, 1, 1, 1, generator=gen) - 0.5) * 0.3
@@ -92,6 +94,7 @@ def _load_state(path: Path, net: TeachNet, opt: torch.optim.Optimizer) -> dict:
 
 @torch.no_grad()
 def predict(net: TeachNet, images_u8: np.ndarray, batch: int = 256) -> np.ndarray:
+    """Joint angles (n, 22) [rad] for uint8 images, eval mode, batched."""
     net.eval()
     out = [net(to_tensor(images_u8[i : i + batch])).numpy() for i in range(0, len(images_u8), batch)]
     return np.concatenate(out)
@@ -196,7 +199,8 @@ def train(
         )
         if progress:
             print(
-                f"epoch {epoch + 1}/{epochs}: loss {sums['total'] / steps_per_epoch:.4f} val MAE {val_mae:.4f} rad "
+                f"epoch {epoch + 1}/{epochs}: loss {sums['total'] / steps_per_epoch:.4f} "
+                f"val MAE {val_mae:.4f} rad "
                 f"({meta['train_seconds']:.0f} s)",
                 flush=True,
             )
@@ -212,7 +216,9 @@ def _sidecar(meta: dict, tr: dict, preprocess: str, net: TeachNet) -> dict:
     return {
         "preprocess": preprocess,
         "data_version": str(tr["manifest_version"]),
-        "normalisation": "q = lo + y * (hi - lo), lo/hi = HandModel limits; input 1x100x100 in [-1, 1], background +1",
+        "normalisation": (
+            "q = lo + y * (hi - lo), lo/hi = HandModel limits; input 1x100x100 in [-1, 1], background +1"
+        ),
         "human_branch_parameters": human_branch_parameters(net),
         "train": {k: meta[k] for k in ("config", "epoch", "history", "train_seconds")},
         "metrics": {"val_mae": round(float(meta["best_val_mae"]), 5), "best_epoch": meta.get("best_epoch")},
