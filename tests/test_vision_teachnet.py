@@ -197,3 +197,24 @@ def test_shipped_checkpoint_beats_stated_error_on_committed_test_set():
     assert bmeta["model"] == "human_only"
     mb = metrics(predict(base, data["human"]), data["joints"])
     assert np.isfinite(mb["mean"])
+
+
+@pytest.mark.parametrize(
+    "meta",
+    [[], 3, "x", {"joints": list(TEACHNET_JOINTS)}, {"joints": 3, "lo": 0, "hi": 1, "preprocess": "p"}],
+)
+def test_malformed_sidecar_is_a_model_load_error(tmp_path, ranges, meta):
+    path, _ = _saved(tmp_path, ranges)
+    path.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(ModelLoadError, match="ck.json"):
+        load_checkpoint(path)
+
+
+def test_sidecar_with_bad_normalisation_is_rejected(tmp_path, ranges):
+    path, _ = _saved(tmp_path, ranges)
+    side = path.with_suffix(".json")
+    meta = json.loads(side.read_text())
+    meta["lo"] = meta["lo"][:5]
+    side.write_text(json.dumps(meta))
+    with pytest.raises(ModelLoadError, match="lo/hi"):
+        load_checkpoint(path)

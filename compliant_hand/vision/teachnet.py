@@ -198,10 +198,17 @@ def load_checkpoint(
         raise ModelLoadError(f"{path}: only .safetensors checkpoints are loaded (never pickle)")
     try:
         meta = json.loads(side.read_text())
-    except json.JSONDecodeError as exc:
-        raise ModelLoadError(f"{side}: bad JSON sidecar: {exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ModelLoadError(f"{side.name}: bad JSON sidecar: {exc}") from None
+    if not isinstance(meta, dict):
+        raise ModelLoadError(f"{side.name}: the sidecar must be a JSON object, got {type(meta).__name__}")
+    missing = [k for k in ("joints", "lo", "hi", "preprocess") if k not in meta]
+    if missing:
+        raise ModelLoadError(f"{side.name}: the sidecar lacks {missing}")
     want = list(joints)
-    have = list(meta.get("joints", []))
+    if not isinstance(meta["joints"], list) or not all(isinstance(n, str) for n in meta["joints"]):
+        raise ModelLoadError(f"{side.name}: 'joints' must be a list of joint names")
+    have = list(meta["joints"])
     if have != want:
         diff = [
             f"#{i}: checkpoint {a!r} vs expected {b!r}"
@@ -223,7 +230,29 @@ def load_checkpoint(
         state = load_file(str(path))
     except (SafetensorError, OSError) as exc:
         raise ModelLoadError(f"{path}: not a readable safetensors file: {exc}") from None
-    net = TeachNet(meta["lo"], meta["hi"], widths=meta.get("widths", DEFAULT_WIDTHS), model="human_only")
+    try:
+        lo = np.asarray(meta["lo"], dtype=np.float32)
+        hi = np.asarray(meta["hi"], dtype=np.float32)
+        if (
+            lo.shape != (len(want),)
+            or hi.shape != (len(want),)
+            or not np.all(np.isfinite(lo) & np.isfinite(hi))
+        ):
+            raise ValueError(f"lo/hi must be {len(want)} finite numbers each")
+        if not np.all(hi > lo):
+            raise ValueError("every hi must exceed its lo")
+        widths = meta.get("widths", DEFAULT_WIDTHS)
+        if not (
+            isinstance(widths, list | tuple)
+            and len(widths) == 5
+            and all(isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= 4096 for w in widths)
+        ):
+            raise ValueError(f"widths must be 5 positive integers, got {widths!r}")
+        net = TeachNet(lo, hi, widths=widths, model="human_only")
+    except (TypeError, ValueError, RuntimeError) as exc:
+        raise ModelLoadError(
+            f"{side.name}: bad normalisation or architecture in the sidecar: {exc}"
+        ) from None
     own = net.state_dict()
     bad = sorted(set(own) ^ set(state))
     if bad:
