@@ -23,8 +23,10 @@ from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.io import atomic_write_json, atomic_write_text
 from compliant_hand.rollout import EpisodeLog, run_episode
 from compliant_hand.scenarios import ALL_TASKS, make_task
+from compliant_hand.scenarios.teachnet_source import make_source
 
 CONTROLLER_NAMES = ("adaptive", "fixed", "position")
+SOURCES = ("scripted", "teachnet")
 _TASK_CACHE: dict[tuple[str, str], Any] = {}
 
 
@@ -44,20 +46,21 @@ def controller_config(name: str, config_dir: Path | None = None) -> dict:
     return data
 
 
-def episode_path(out: Path, task: str, controller: str, seed: int) -> Path:
-    """Where one episode's log lives."""
-    return out / "episodes" / task / controller / f"seed_{seed}.npz"
+def episode_path(out: Path, task: str, controller: str, seed: int, source: str = "scripted") -> Path:
+    """Where one episode's log lives (``episodes/[SOURCE/]TASK/CONTROLLER/seed_S.npz``)."""
+    base = out / "episodes" if source == "scripted" else out / "episodes" / source
+    return base / task / controller / f"seed_{seed}.npz"
 
 
-def _run_one(job: tuple[str, str, int, str, str]) -> tuple[str, str, int, dict]:
-    task_name, controller, seed, out, coupling = job
+def _run_one(job: tuple[str, str, int, str, str, str]) -> tuple[str, str, int, dict]:
+    task_name, controller, seed, out, coupling, source = job
     key = (task_name, coupling)
     if key not in _TASK_CACHE:  # one compiled scene per worker process
         _TASK_CACHE[key] = make_task(task_name, coupling=coupling)
     task = _TASK_CACHE[key]
     ctrl = from_config(controller, task.hand, controller_config(controller))
-    log = run_episode(task, ctrl, seed)
-    log.save(episode_path(Path(out), task_name, controller, seed))
+    log = run_episode(task, ctrl, seed, target_source=make_source(source, task, seed))
+    log.save(episode_path(Path(out), task_name, controller, seed, source))
     return task_name, controller, seed, log.metrics
 
 
@@ -71,8 +74,16 @@ def run_trials(
     workers: int | None = None,
     coupling: str = "none",
     progress: bool = True,
+    source: str = "scripted",
 ) -> list[tuple[str, str, int]]:
-    """Run every missing episode; return the (task, controller, seed) triples that exist afterwards."""
+    """Run every missing episode; return the (task, controller, seed) triples that exist afterwards.
+
+    ``source`` is the target source: ``"scripted"`` (the TeachNet-like perturbed demonstrator)
+    or ``"teachnet"`` (the demonstrator drives the human hand model, rendered and read by the
+    shipped TeachNet; needs the ``vision`` extra).
+    """
+    if source not in SOURCES:
+        raise InvalidParameterError(f"unknown target source {source!r}; valid: {', '.join(SOURCES)}")
     out = Path(out)
     for t in tasks:
         if t not in ALL_TASKS:
@@ -83,9 +94,9 @@ def run_trials(
     for t in tasks:
         for c in controllers:
             for s in range(seed, seed + trials):
-                (done if episode_path(out, t, c, s).is_file() else jobs).append((t, c, s))
+                (done if episode_path(out, t, c, s, source).is_file() else jobs).append((t, c, s))
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
-    payload = [(t, c, s, str(out), coupling) for t, c, s in jobs]
+    payload = [(t, c, s, str(out), coupling, source) for t, c, s in jobs]
     bar = _progress(len(payload), progress, f"{len(done)} done, running")
     if workers == 1:
         for job in payload:
@@ -117,12 +128,14 @@ def _progress(total: int, enabled: bool, desc: str):
         return _Null()
 
 
-def summarise(out: str | Path, episodes: Sequence[tuple[str, str, int]], config: dict) -> dict:
+def summarise(
+    out: str | Path, episodes: Sequence[tuple[str, str, int]], config: dict, source: str = "scripted"
+) -> dict:
     """Build ``summary.json`` / ``summary.md`` from the episode files."""
     out = Path(out)
     tasks: dict[str, dict] = {}
     for t, c, s in episodes:
-        log = EpisodeLog.load(episode_path(out, t, c, s))
+        log = EpisodeLog.load(episode_path(out, t, c, s, source))
         entry = tasks.setdefault(t, {}).setdefault(c, {"trials": 0, "_m": {}})
         entry["trials"] += 1
         for name, value in log.metrics.items():
@@ -135,8 +148,9 @@ def summarise(out: str | Path, episodes: Sequence[tuple[str, str, int]], config:
                 k: {"mean": float(np.mean(v)), "std": float(np.std(v))} for k, v in values.items()
             }
     summary = {"tasks": tasks, "config": config}
-    atomic_write_json(out / "summary.json", summary)
-    atomic_write_text(out / "summary.md", summary_markdown(summary))
+    stem = "summary" if source == "scripted" else f"summary_{source}"
+    atomic_write_json(out / f"{stem}.json", summary)
+    atomic_write_text(out / f"{stem}.md", summary_markdown(summary))
     return summary
 
 
@@ -201,10 +215,22 @@ def compare(
     coupling: str = "none",
     figures: bool = True,
     progress: bool = True,
+    source: str = "scripted",
 ) -> dict:
-    """Run (or resume) the comparison and write summary.json, summary.md and the figures."""
+    """Run (or resume) the comparison and write summary.json, summary.md and the figures.
+
+    With ``source="teachnet"`` the files are ``summary_teachnet.*`` and ``figures_teachnet/``.
+    """
     episodes = run_trials(
-        tasks, controllers, trials, out, seed=seed, workers=workers, coupling=coupling, progress=progress
+        tasks,
+        controllers,
+        trials,
+        out,
+        seed=seed,
+        workers=workers,
+        coupling=coupling,
+        progress=progress,
+        source=source,
     )
     config = {
         "version": __version__,
@@ -212,15 +238,15 @@ def compare(
         "controllers": {c: controller_config(c) for c in controllers},
         "trials": trials,
         "seed": seed,
-        "source": "scripted",
+        "source": source,
         "coupling": coupling,
     }
-    summary = summarise(out, episodes, config)
+    summary = summarise(out, episodes, config, source)
     if figures:
         try:
             from compliant_hand.viz.figures import write_figures
         except ImportError as exc:  # matplotlib missing: the viz extra
             print(f"figures skipped ({exc}); install compliant_hand[viz]")
         else:
-            write_figures(Path(out), episodes)
+            write_figures(Path(out), episodes, source)
     return summary

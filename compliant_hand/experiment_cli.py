@@ -6,6 +6,10 @@ import argparse
 from pathlib import Path
 
 DEMO_TRIALS = 2
+SOURCE_HELP = (
+    "scripted: the TeachNet-like perturbed demonstrator; "
+    "teachnet: the demonstrator's hand rendered and read by TeachNet"
+)
 
 
 def _csv(value: str) -> list[str]:
@@ -43,10 +47,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         workers=args.workers,
         coupling=args.coupling,
         figures=False,
+        source=args.source,
     )
     entry = summary["tasks"][args.task][args.controller]
     print(
-        f"{args.task} / {args.controller}: success {entry['success_rate']:.0%} over {entry['trials']} trials"
+        f"{args.task} / {args.controller} / source {args.source}: "
+        f"success {entry['success_rate']:.0%} over {entry['trials']} trials"
     )
     for k, v in sorted(entry["metrics"].items()):
         print(f"  {k:<22} {v['mean']:.4g} ± {v['std']:.2g}")
@@ -65,12 +71,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         seed=args.seed,
         workers=args.workers,
         coupling=args.coupling,
+        source=args.source,
     )
-    print((Path(args.out) / "summary.md").read_text())
-    print(
-        f"report: {Path(args.out) / 'summary.md'}, {Path(args.out) / 'summary.json'}, "
-        f"figures in {Path(args.out) / 'figures'}"
-    )
+    suffix = "" if args.source == "scripted" else f"_{args.source}"
+    out = Path(args.out)
+    print((out / f"summary{suffix}.md").read_text())
+    md, js, figs = out / f"summary{suffix}.md", out / f"summary{suffix}.json", out / f"figures{suffix}"
+    print(f"report: {md}, {js}, figures in {figs}")
     return 0
 
 
@@ -80,6 +87,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     args.trials = args.trials or DEMO_TRIALS
     args.seed = 0
     args.coupling = "none"
+    args.source = "scripted"
     return _cmd_compare(args)
 
 
@@ -99,6 +107,12 @@ def register(sub) -> None:
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--coupling", default="none", choices=["none", "j0"])
+    p.add_argument(
+        "--source",
+        default="scripted",
+        choices=["scripted", "teachnet"],
+        help=SOURCE_HELP,
+    )
     _common(p, "out/run")
     p.set_defaults(func=_cmd_run)
 
@@ -108,6 +122,12 @@ def register(sub) -> None:
     p.add_argument("--trials", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--coupling", default="none", choices=["none", "j0"])
+    p.add_argument(
+        "--source",
+        default="scripted",
+        choices=["scripted", "teachnet"],
+        help=SOURCE_HELP,
+    )
     _common(p, "out/compare")
     p.set_defaults(func=_cmd_compare)
 

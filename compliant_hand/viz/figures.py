@@ -16,13 +16,13 @@ from compliant_hand.rollout import EpisodeLog  # noqa: E402
 COLOURS = {"adaptive": "tab:green", "fixed": "tab:orange", "position": "tab:red"}
 
 
-def _logs(out: Path, episodes, task: str) -> dict[str, list[EpisodeLog]]:
+def _logs(out: Path, episodes, task: str, source: str = "scripted") -> dict[str, list[EpisodeLog]]:
     from compliant_hand.experiment import episode_path
 
     per: dict[str, list[EpisodeLog]] = {}
     for t, c, s in episodes:
         if t == task:
-            per.setdefault(c, []).append(EpisodeLog.load(episode_path(out, t, c, s)))
+            per.setdefault(c, []).append(EpisodeLog.load(episode_path(out, t, c, s, source)))
     return per
 
 
@@ -128,22 +128,24 @@ def cap_lines_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
     plt.close(fig)
 
 
-def write_figures(out: Path, episodes: Sequence[tuple[str, str, int]]) -> list[Path]:
+def write_figures(
+    out: Path, episodes: Sequence[tuple[str, str, int]], source: str = "scripted"
+) -> list[Path]:
     """Write every figure whose task is part of ``episodes``; return the paths."""
     written = []
-    fig_dir = out / "figures"
+    fig_dir = out / ("figures" if source == "scripted" else f"figures_{source}")
     fig_dir.mkdir(parents=True, exist_ok=True)
     tasks = {t for t, _, _ in episodes}
     if "touch_mouse" in tasks:
-        per = _logs(out, episodes, "touch_mouse")
+        per = _logs(out, episodes, "touch_mouse", source)
         contact_figure(per, fig_dir / "mouseContact.png")
         force_figure(per, fig_dir / "mouseForce.png")
         written += [fig_dir / "mouseContact.png", fig_dir / "mouseForce.png"]
     if "open_door" in tasks:
-        door_figure(_logs(out, episodes, "open_door"), fig_dir / "doorRes.png")
+        door_figure(_logs(out, episodes, "open_door", source), fig_dir / "doorRes.png")
         written.append(fig_dir / "doorRes.png")
     if "turn_cap" in tasks:
-        per = _logs(out, episodes, "turn_cap")
+        per = _logs(out, episodes, "turn_cap", source)
         contact_figure(per, fig_dir / "capContacts.png", planes=("xz",))
         cap_lines_figure(per, fig_dir / "capLines.png")
         written += [fig_dir / "capContacts.png", fig_dir / "capLines.png"]

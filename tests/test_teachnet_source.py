@@ -1,0 +1,66 @@
+"""The ``teachnet`` target source of the task scenarios (demonstrator -> human hand -> TeachNet)."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+
+from compliant_hand.exceptions import InvalidParameterError  # noqa: E402
+from compliant_hand.scenarios import make_task  # noqa: E402
+from compliant_hand.scenarios.teachnet_source import (  # noqa: E402
+    TeachNetScenarioSource,
+    _calibrate,
+    human_pose_from_shadow,
+    make_source,
+)
+
+
+@pytest.fixture(scope="module")
+def task():
+    return make_task("grasp_ball")
+
+
+def test_calibration_pairs_joints_by_anatomy(task):
+    from compliant_hand.vision import human_hand as hh
+
+    _, _, joints, gains = _calibrate(task.hand)
+    names = [task.hand.joint_names[j] for j in joints]
+    assert names[hh.POSE_NAMES.index("index_mcp")] == "rh_FFJ3"
+    assert names[hh.POSE_NAMES.index("pinky_dip")] == "rh_LFJ1"
+    assert len(set(names)) == hh.N_POSE  # one Shadow joint per human angle
+    # flexing a human joint flexes the matching Shadow joint
+    for finger in ("index", "middle", "ring", "pinky"):
+        for part in ("mcp", "pip", "dip"):
+            assert gains[hh.POSE_NAMES.index(f"{finger}_{part}")] > 0
+
+
+def test_human_pose_roundtrip_through_retargeting(task):
+    from compliant_hand.vision import human_hand as hh
+    from compliant_hand.vision.retarget import Retargeter
+
+    retargeter = Retargeter(task.hand)
+    fingers = [i for i, n in enumerate(task.hand.joint_names) if "WRJ" not in n]
+    q = task.reference.poses[-1]
+    pose = human_pose_from_shadow(task.hand, q, refine=4, retargeter=retargeter)
+    assert ((pose >= hh.POSE_LOWER - 1e-12) & (pose <= hh.POSE_UPPER + 1e-12)).all()
+    q_back = retargeter.retarget(hh.keypoints(hh.HandShape.average(), pose)).q
+    assert np.abs(q_back - q)[fingers].mean() < 0.15  # measured 0.10 rad on this pose
+
+
+def test_source_holds_frames_at_camera_rate_and_the_wrist(task):
+    src = make_source("teachnet", task, seed=0)
+    assert isinstance(src, TeachNetScenarioSource)
+    src.reset()
+    a, b = src(0.0), src(0.02)
+    c = src(1.0 / 30.0 + 1e-6)
+    assert a.shape == (task.hand.nv,) and np.isfinite(a).all()
+    np.testing.assert_array_equal(a, b)  # held between camera frames
+    assert src.source.frames == 2
+    wrist = [i for i, n in enumerate(task.hand.joint_names) if "WRJ" in n]
+    np.testing.assert_array_equal(c[wrist], task.q0[wrist])
+
+
+def test_unknown_source_names_the_valid_ones(task):
+    assert make_source("scripted", task, 0) is None
+    with pytest.raises(InvalidParameterError, match="scripted, teachnet"):
+        make_source("camera", task, 0)
