@@ -349,13 +349,6 @@ def test_checkpoint_truncated(cut, which):
     assert _try_load(case / "ck.safetensors") is None  # a truncated file never loads
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="vision/teachnet.py load_checkpoint: a sidecar that is valid JSON but not an object "
-    "(e.g. [] or 3) "
-    "raises AttributeError at meta.get, and one without 'lo'/'hi' raises KeyError; fix: check "
-    "isinstance(meta, dict) and the required keys, raise ModelLoadError naming the sidecar",
-)
 @FUZZ
 @given(meta=yaml_values)
 def test_checkpoint_sidecar_malformed(meta):
