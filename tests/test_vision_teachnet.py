@@ -31,7 +31,7 @@ from compliant_hand.vision.train import joint_ranges  # noqa: E402
 TESTSET = Path(__file__).resolve().parent / "data" / "teachnet_testset.npz"
 # Stated bound for the shipped two-branch checkpoint on the committed held-out-subject
 # test set (the measured value is in compliant_hand/vision/README.md; bound = measured + margin).
-SHIPPED_MAX_MEAN_ERROR = 0.16  # [rad]
+SHIPPED_MAX_MEAN_ERROR = 0.15  # [rad] (measured 0.124)
 
 torch.set_num_threads(2)
 
