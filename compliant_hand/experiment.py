@@ -1,12 +1,16 @@
 """Trials × controllers × tasks in a process pool; result files that resume after a kill.
 
 Each finished episode is written atomically to ``DIR/episodes/TASK/CONTROLLER/seed_S.npz``;
-a rerun skips episodes whose file exists, so an interrupted ``compare`` resumes without
-redoing work. ``summary.json`` and ``summary.md`` are rebuilt from the episode files.
+a rerun skips episodes whose file exists *and* was made with the same scenario content,
+controller config, coupling, source and package version (:func:`run_key`), so an
+interrupted ``compare`` resumes without redoing work, and an edited scenario or config is
+never answered with stale episodes. ``summary.json`` and ``summary.md`` are rebuilt from the episode files.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -22,7 +26,7 @@ from compliant_hand.controllers.registry import from_config
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.io import atomic_write_json, atomic_write_text
 from compliant_hand.rollout import EpisodeLog, run_episode
-from compliant_hand.scenarios import ALL_TASKS, make_task
+from compliant_hand.scenarios import ALL_TASKS, load_scenario, make_task
 from compliant_hand.scenarios.teachnet_source import make_source
 
 CONTROLLER_NAMES = ("adaptive", "fixed", "position")
@@ -52,6 +56,34 @@ def episode_path(out: Path, task: str, controller: str, seed: int, source: str =
     return base / task / controller / f"seed_{seed}.npz"
 
 
+def run_key(task_name: str, controller: str, coupling: str, source: str) -> str:
+    """What an episode file must have been made with to be reused on resume.
+
+    The scenario's content hash, the controller's config file, the coupling, the target
+    source (with the TeachNet weights' hash) and the package version: an episode made with
+    anything else is run again.
+    """
+    spec_hash = load_scenario(task_name).content_hash()
+    config = json.dumps(controller_config(controller), sort_keys=True)
+    key = f"{__version__}|{task_name}:{spec_hash}|{controller}:{config}|{coupling}|{source}"
+    if source == "teachnet":  # the network's weights are part of the source
+        from compliant_hand.vision.teachnet import SHIPPED
+
+        key += ":" + hashlib.sha256(Path(SHIPPED).read_bytes()).hexdigest()[:16]
+    return key
+
+
+def _episode_is_current(path: Path, key: str) -> bool:
+    if not path.is_file():
+        return False
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            header = json.loads(str(archive["header"]))
+    except (OSError, ValueError, KeyError):
+        return False  # unreadable or from an older layout: run it again
+    return header.get("meta", {}).get("run_key") == key
+
+
 def _run_one(job: tuple[str, str, int, str, str, str]) -> tuple[str, str, int, dict]:
     task_name, controller, seed, out, coupling, source = job
     key = (task_name, coupling)
@@ -60,6 +92,7 @@ def _run_one(job: tuple[str, str, int, str, str, str]) -> tuple[str, str, int, d
     task = _TASK_CACHE[key]
     ctrl = from_config(controller, task.hand, controller_config(controller))
     log = run_episode(task, ctrl, seed, target_source=make_source(source, task, seed))
+    log.meta["run_key"] = run_key(task_name, controller, coupling, source)
     log.save(episode_path(Path(out), task_name, controller, seed, source))
     return task_name, controller, seed, log.metrics
 
@@ -93,8 +126,10 @@ def run_trials(
     jobs, done = [], []
     for t in tasks:
         for c in controllers:
+            key = run_key(t, c, coupling, source)
             for s in range(seed, seed + trials):
-                (done if episode_path(out, t, c, s, source).is_file() else jobs).append((t, c, s))
+                current = _episode_is_current(episode_path(out, t, c, s, source), key)
+                (done if current else jobs).append((t, c, s))
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
     payload = [(t, c, s, str(out), coupling, source) for t, c, s in jobs]
     bar = _progress(len(payload), progress, f"{len(done)} done, running")

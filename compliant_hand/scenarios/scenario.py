@@ -161,7 +161,16 @@ class ScenarioSpec:
             "teleop": self.teleop.as_dict(),
             "success": dict(self.success),
             "file": self.path.name,
+            "sha256": self.content_hash(),
         }
+
+    def content_hash(self) -> str:
+        """SHA-256 (first 16 hex digits) of the scenario file and its scene: changes with any edit."""
+        import hashlib
+
+        digest = hashlib.sha256(self.path.read_bytes())
+        digest.update(self.scene_path.read_bytes())
+        return digest.hexdigest()[:16]
 
 
 def _number(
