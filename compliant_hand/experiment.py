@@ -123,7 +123,8 @@ def run_trials(
             raise InvalidParameterError(f"unknown task {t!r}; tasks: {', '.join(ALL_TASKS)}")
     for c in controllers:
         controller_config(c)
-    jobs, done = [], []
+    jobs: list[tuple[str, str, int]] = []
+    done: list[tuple[str, str, int]] = []
     for t in tasks:
         for c in controllers:
             key = run_key(t, c, coupling, source)

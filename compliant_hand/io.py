@@ -59,10 +59,11 @@ def atomic_write_json(path: str | Path, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
 
 
-def atomic_save_npz(path: str | Path, compress: bool = True, **arrays: Any) -> Path:
+def atomic_save_npz(path: str | Path, compress: bool = True, **arrays: np.ndarray) -> Path:
     """``np.savez(_compressed)`` to ``path`` atomically (no pickled objects allowed)."""
     buffer = io.BytesIO()
-    (np.savez_compressed if compress else np.savez)(buffer, **arrays)
+    # numpy's stubs cannot tell array keywords from allow_pickle: hence the ignore
+    (np.savez_compressed if compress else np.savez)(buffer, **arrays)  # type: ignore[arg-type]
     return atomic_write_bytes(path, buffer.getvalue())
 
 

@@ -79,7 +79,8 @@ class EpisodeLog:
     def save(self, path: str | Path) -> Path:
         """Write an ``.npz`` atomically (metadata and metrics as a JSON string, no pickle)."""
         header = json.dumps({"meta": self.meta, "metrics": self.metrics}, default=float)
-        return atomic_save_npz(path, header=np.array(header), **self.arrays)
+        arrays = {**self.arrays, "header": np.array(header)}
+        return atomic_save_npz(path, True, **arrays)  # type: ignore[arg-type]  # keywords are arrays, not `compress`
 
     @classmethod
     def load(cls, path: str | Path) -> EpisodeLog:

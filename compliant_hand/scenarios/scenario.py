@@ -189,7 +189,7 @@ def _number(
 
 
 def _check_keys(
-    path: Path, where: str, mapping: Any, allowed: set[str], required: set[str] = frozenset()
+    path: Path, where: str, mapping: Any, allowed: set[str], required: set[str] | frozenset[str] = frozenset()
 ) -> dict:
     if not isinstance(mapping, dict):
         raise ScenarioError(
@@ -210,6 +210,11 @@ def _vector(path: Path, key: str, value: Any, size: int) -> tuple[float, ...]:
     if not isinstance(value, (list, tuple)) or len(value) != size:
         raise ScenarioError(path, key, f"expected a list of {size} numbers, got {value!r}")
     return tuple(_number(path, f"{key}[{i}]", v) for i, v in enumerate(value))
+
+
+def _xyz(path: Path, key: str, value: Any) -> tuple[float, float, float]:
+    x, y, z = _vector(path, key, value, 3)
+    return (x, y, z)
 
 
 def _joint_values(path: Path, key: str, value: Any) -> dict[str, float]:
@@ -289,7 +294,7 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         tips_raw = fr.get("tips") or {}
         if not isinstance(tips_raw, dict):
             raise ScenarioError(path, f"{where}.tips", "expected a mapping tip frame -> [x, y, z]")
-        tips = {str(k): _vector(path, f"{where}.tips.{k}", v, 3) for k, v in tips_raw.items()}
+        tips = {str(k): _xyz(path, f"{where}.tips.{k}", v) for k, v in tips_raw.items()}
         relative_to = fr.get("relative_to")
         if relative_to is not None and relative_to not in objects:
             raise ScenarioError(
