@@ -142,15 +142,19 @@ class Task:
         bodies = model.geom_bodyid[contact.geom]  # (ncon, 2)
         is_hand = self._is_hand_body[bodies]
         selected = np.flatnonzero((is_hand[:, 0] != is_hand[:, 1]) & (contact.efc_address >= 0))
-        out = []
+        if selected.size == 0:
+            return []
+        local = np.empty((selected.size, 3))  # normal, tangent1, tangent2 components
         wrench = self._wrench
-        for i in selected:
+        for k, i in enumerate(selected):
             mujoco.mj_contactForce(model, data, int(i), wrench)
-            frame = contact.frame[i].reshape(3, 3)
-            force = frame.T @ wrench[:3]  # on geom2 from geom1, world frame
-            b1, b2 = bodies[i]
-            if is_hand[i, 0]:
-                out.append((int(b1), int(b2), contact.pos[i].copy(), float(wrench[0]), -force))
-            else:
-                out.append((int(b2), int(b1), contact.pos[i].copy(), float(wrench[0]), force))
-        return out
+            local[k] = wrench[:3]
+        frames = contact.frame[selected].reshape(-1, 3, 3)  # rows: normal, tangents (world)
+        world = np.einsum("kji,kj->ki", frames, local)  # force on geom2 from geom1
+        hand_first = is_hand[selected, 0]
+        world[hand_first] *= -1.0  # report the force on the hand body
+        pair = bodies[selected]
+        hand_body = np.where(hand_first, pair[:, 0], pair[:, 1]).tolist()
+        other = np.where(hand_first, pair[:, 1], pair[:, 0]).tolist()
+        positions = contact.pos[selected]
+        return list(zip(hand_body, other, positions, local[:, 0].tolist(), world, strict=True))
