@@ -160,7 +160,7 @@ class NonFiniteFrames(PassThrough):
 
     def reset(self, seed: int) -> None:  # noqa: D102
         self._rng = np.random.default_rng(seed)
-        self._frame = None
+        self._frame: int | None = None
         self._mask: np.ndarray | None = None
         self._values: np.ndarray | None = None
 
@@ -179,6 +179,7 @@ class NonFiniteFrames(PassThrough):
                 self._mask = mask
         if self._mask is None:
             return q_des
+        assert self._values is not None  # set together with _mask
         return np.where(self._mask, self._values, q_des)
 
     def params(self) -> dict[str, Any]:  # noqa: D102
@@ -300,7 +301,7 @@ class Jitter(_Delayed):
     def reset(self, seed: int) -> None:  # noqa: D102
         super().reset(seed)
         self._rng = np.random.default_rng(seed)
-        self._frame = None
+        self._frame: int | None = None
         self.delay = 0.0
 
     def target(self, t: float, q_des: np.ndarray) -> np.ndarray:  # noqa: D102
@@ -616,12 +617,16 @@ def _registry() -> dict[str, FaultCondition]:
         ),
     ]
     for pct in (10, 20, 30):
+
+        def _scaled_hand(task: Any, seed: int, s: float = pct / 100) -> HandModel:
+            return scaled_inertia_hand(task.hand, s, seed)
+
         items.append(
             FaultCondition(
                 f"inertia_pm{pct}",
                 "model",
                 f"controller's link masses and inertias scaled by 1±{pct / 100:g} (per link)",
-                controller_hand=lambda task, seed, s=pct / 100: scaled_inertia_hand(task.hand, s, seed),
+                controller_hand=_scaled_hand,
                 params={"scale": pct / 100},
             )
         )

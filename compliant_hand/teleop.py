@@ -231,7 +231,7 @@ class RealSenseCamera:
 
     def __init__(self, width: int = 640, height: int = 480, fps: int = 30, serial: str | None = None):
         self.width, self.height, self.fps, self.serial = width, height, fps, serial
-        self._pipe = None
+        self._pipe: Any = None  # pyrealsense2.pipeline (untyped)
         self._last = -1
 
     @staticmethod
@@ -288,7 +288,7 @@ class CameraTargetSource:
     def __init__(self, camera: DepthCamera, net):
         self.camera, self.net = camera, net
         self.frames = 0
-        self._held = None
+        self._held: np.ndarray | None = None
         self._started = False
 
     def reset(self) -> None:  # noqa: D102

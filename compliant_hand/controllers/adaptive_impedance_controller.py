@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -230,7 +231,7 @@ class AdaptiveImpedanceController(Controller):
     @classmethod
     def seed_exact(cls, hand: HandModel, **overrides) -> AdaptiveImpedanceController:
         """The paper's controller exactly: no forgetting, no bounds, no model term, fixed Q, τ_s = 1 s."""
-        params = {
+        params: dict[str, Any] = {
             "forgetting": False,
             "bounds": False,
             "tau_model": "none",

@@ -91,7 +91,7 @@ class TargetFilter:
             raise InvalidParameterError(f"stale_after must be > 0 [s] or None, got {stale_after!r}")
         self.stale_after = None if stale_after is None else float(stale_after)
         self._target: np.ndarray | None = None
-        self._step_dt = None
+        self._step_dt: float | None = None
         self._zeros = np.zeros(self.nv)
         self.reset()
 
@@ -103,11 +103,11 @@ class TargetFilter:
         self.stale = False
         if q0 is None:
             self._target = None
-            self._valid = None
+            self._valid: np.ndarray | None = None
         else:
-            q0 = np.clip(np.asarray(q0, dtype=float).reshape(self.nv), self.lower, self.upper)
-            self._target = q0.copy()
-            self._valid = q0.copy()
+            q0_arr = np.clip(np.asarray(q0, dtype=float).reshape(self.nv), self.lower, self.upper)
+            self._target = q0_arr.copy()
+            self._valid = q0_arr.copy()
 
     @property
     def target(self) -> np.ndarray | None:

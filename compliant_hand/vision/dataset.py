@@ -26,6 +26,7 @@ import json
 import multiprocessing as mp
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +68,9 @@ def generate_shard(seed: int, subject: int, n: int) -> tuple[dict, dict]:
     rng = np.random.default_rng([seed, subject])
     shape = hh.HandShape.sample(rng)
     st["human"].set_shape(shape)
-    out = {k: [] for k in ("human", "robot", "joints", "keypoints", "camera", "tip_error")}
+    out: dict[str, list[Any]] = {
+        k: [] for k in ("human", "robot", "joints", "keypoints", "camera", "tip_error")
+    }
     dropped = {"collision": 0, "residual": 0, "no_hand": 0}
     attempts = 0
     while len(out["joints"]) < n and attempts < 4 * n:

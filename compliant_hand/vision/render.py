@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 _USER_GL = bool(os.environ.get("MUJOCO_GL", "").strip())
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -100,6 +101,7 @@ def _use_backend(name: str) -> None:
     """Point MuJoCo's Renderer at one GL backend (even if mujoco was imported first)."""
     import importlib
 
+    gl: Any  # a mujoco gl_context module, patched below
     try:
         gl = importlib.import_module("mujoco.rendering.classic.gl_context")
     except ImportError:  # older layout
@@ -195,6 +197,7 @@ class HumanRenderer(_DepthRenderer):
         """Depth [m] (size x size, 0 = nothing) of keypoints given in the hand frame."""
         kp = hh.validate_keypoints(kp_hand) + np.asarray(wrist)
         m, d = self.model, self.data
+        half: float | np.ndarray
         for i, (a, b, r) in enumerate(hh.capsules(self.shape, kp)):
             half = 0.5 * float(np.linalg.norm(b - a))
             gid = i

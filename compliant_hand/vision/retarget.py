@@ -31,6 +31,7 @@ J0 = J1 + J2 tendon can be commanded from their sum).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,6 +104,7 @@ class Retargeter:
         fid = self.model.getFrameId
         self.fid_wrist = fid("rh_wrist")
         self.fids = {f: [fid(n) for n in names_] for f, names_ in _SHADOW_FRAMES.items()}
+        ids: Sequence[int]
         for f, ids in self.fids.items():
             for n, i in zip(_SHADOW_FRAMES[f], ids, strict=False):
                 if i >= self.model.nframes:
@@ -275,13 +277,14 @@ class Retargeter:
             starts.append(np.clip(np.asarray(q_init, float)[self.active], self.lower, self.upper))
         starts.append(np.clip(np.full(22, 0.3), self.lower, self.upper))
         starts.append(0.35 * self.lower + 0.65 * self.upper)
-        best = None
+        best: tuple[np.ndarray, float, int] | None = None
         for s in starts:
             sol = self._solve(s.copy(), g)
             if best is None or sol[1] < best[1]:
                 best = sol
             if best[1] < 1e-10:  # exact fit: no restart needed
                 break
+        assert best is not None  # starts is never empty
         q22, cost, iters = best
         q = self.full_q(q22)
         collides = False

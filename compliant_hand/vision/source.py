@@ -34,11 +34,15 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
 from compliant_hand.vision import TEACHNET_JOINTS
+
+if TYPE_CHECKING:
+    from compliant_hand.vision.render import HumanRenderer
 
 
 class TeachNetTargetSource:
@@ -78,7 +82,7 @@ class TeachNetTargetSource:
         self.shape = shape if shape is not None else hh.HandShape.average()
         self.noise = bool(noise)
         self.seed = int(seed)
-        self._renderer = None
+        self._renderer: HumanRenderer | None = None
         self.reset()
 
     def reset(self) -> None:
@@ -89,7 +93,7 @@ class TeachNetTargetSource:
         self._held: np.ndarray | None = None
         self.frames = 0
         self.no_hand = 0
-        self.last_image = None
+        self.last_image: np.ndarray | None = None
         self.last_latency_s = 0.0
 
     def _keypoints(self, x) -> np.ndarray:

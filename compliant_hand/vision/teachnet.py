@@ -98,6 +98,9 @@ class Branch(nn.Module):
 class TeachNet(nn.Module):
     """Two-branch (or human-only) TeachNet; ``forward(human)`` -> q [rad] (B, 22)."""
 
+    lo: torch.Tensor  # registered buffers
+    hi: torch.Tensor
+
     def __init__(self, lo: np.ndarray, hi: np.ndarray, widths=DEFAULT_WIDTHS, model: str = "two_branch"):
         super().__init__()
         if model not in MODELS:

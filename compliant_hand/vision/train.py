@@ -20,6 +20,7 @@ import json
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -82,7 +83,7 @@ def _load_state(path: Path, net: TeachNet, opt: torch.optim.Optimizer) -> dict:
     tensors = load_file(str(path.with_suffix(".safetensors")))
     net.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
     sd = opt.state_dict()
-    state = {}
+    state: dict[int, dict[str, torch.Tensor]] = {}
     for key, v in tensors.items():
         if key.startswith("opt."):
             _, i, name = key.split(".", 2)
@@ -148,7 +149,13 @@ def train(
         "train_frames": n,
         "w_cons": w_cons,
     }
-    meta = {"config": config, "epoch": 0, "history": [], "best_val_mae": math.inf, "train_seconds": 0.0}
+    meta: dict[str, Any] = {
+        "config": config,
+        "epoch": 0,
+        "history": [],
+        "best_val_mae": math.inf,
+        "train_seconds": 0.0,
+    }
     last = out / "last"
     if last.with_suffix(".json").exists():
         old = _load_state(last, net, opt)
@@ -165,7 +172,7 @@ def train(
         net.train()
         gen = torch.Generator().manual_seed(seed * 100003 + epoch)
         perm = torch.randperm(n, generator=gen)
-        bar = range(steps_per_epoch)
+        bar: Any = range(steps_per_epoch)  # or a tqdm wrapper (untyped)
         if progress:
             from tqdm import tqdm
 

@@ -34,8 +34,10 @@ import base64
 import io
 import json
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import meshcat
 import meshcat.geometry as mg
@@ -209,7 +211,7 @@ def rgb_to_hex(rgb) -> int:
 def quantise(rgb) -> tuple[float, float, float]:
     """RGB rounded to :data:`COLOR_LEVELS` levels (what the live viewer sends)."""
     q = np.round(np.clip(np.asarray(rgb, dtype=float), 0, 1) * (COLOR_LEVELS - 1)) / (COLOR_LEVELS - 1)
-    return tuple(float(c) for c in q[:3])
+    return cast("tuple[float, float, float]", tuple(float(c) for c in q[:3]))
 
 
 # --------------------------------------------------------------------------- geometry
@@ -726,7 +728,7 @@ def legend_png(scale: GainScale, width: int = 480, height: int = 120) -> bytes |
     except ImportError:  # pragma: no cover - matplotlib is part of the viz extra
         return None
     fig = Figure(figsize=(width / 100, height / 100), dpi=100)
-    ax = fig.add_axes([0.05, 0.45, 0.9, 0.3])
+    ax = fig.add_axes((0.05, 0.45, 0.9, 0.3))
     x = np.linspace(0, 1, 256)
     ax.imshow(colormap(x, scale.cmap)[None], aspect="auto", extent=(0, 1, 0, 1))
     ticks = scale.ticks(3)
@@ -739,7 +741,7 @@ def legend_png(scale: GainScale, width: int = 480, height: int = 120) -> bytes |
     return buf.getvalue()
 
 
-def legend_html(scale: GainScale, extra_lines: list[str] = ()) -> str:
+def legend_html(scale: GainScale, extra_lines: Sequence[str] = ()) -> str:
     """An HTML overlay: colour bar of ``scale`` (CSS gradient), ticks, title; bottom-left."""
     stops = ", ".join(
         f"rgb({int(r * 255)},{int(g * 255)},{int(b * 255)}) {100 * k / 16:.1f}%"
