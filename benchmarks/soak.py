@@ -82,7 +82,8 @@ def _new_window() -> dict:
     return {
         "max_abs_theta": 0.0,
         "max_stiffness": 0.0,
-        "max_abs_v": 0.0,
+        "max_abs_qdot": 0.0,
+        "max_abs_ff": 0.0,
         "nonfinite": 0,
         "refused": 0,
         "ke_sum": 0.0,
@@ -130,7 +131,8 @@ def soak(preset: str, sim_seconds: float, window_s: float, task_name: str, seed:
             continue
         if k % 10 == 0:
             v = state.v
-            w["max_abs_v"] = max(w["max_abs_v"], float(np.max(np.abs(v))))
+            w["max_abs_qdot"] = max(w["max_abs_qdot"], float(np.max(np.abs(v))))
+            w["max_abs_ff"] = max(w["max_abs_ff"], float(np.max(np.abs(out.feedforward))))
             w["max_stiffness"] = max(w["max_stiffness"], float(np.max(out.stiffness)))
             w["max_stiffness_over_bound"] = max(
                 w["max_stiffness_over_bound"], float(np.max(out.stiffness / k_bound))
@@ -167,7 +169,8 @@ def soak(preset: str, sim_seconds: float, window_s: float, task_name: str, seed:
         "errors": errors,
         "max_abs_theta": max(x["max_abs_theta"] for x in windows),
         "max_stiffness": max(x["max_stiffness"] for x in windows),
-        "max_abs_v": max(x["max_abs_v"] for x in windows),
+        "max_abs_ff": max(x["max_abs_ff"] for x in windows),
+        "max_abs_qdot": max(x["max_abs_qdot"] for x in windows),
         "energy_ratio_last_first": growth,
         "energy_growth": bool(growth is not None and growth > ENERGY_GROWTH_LIMIT),
     }
@@ -187,7 +190,7 @@ def _figure(results: list[dict], path: Path) -> None:
     keys = [
         ("max_abs_theta", "max |θ|"),
         ("max_stiffness", "max K_s [N m/rad]"),
-        ("max_abs_v", "max |q̇| [rad/s]"),
+        ("max_abs_ff", "max |v| (feedforward) [N m]"),
         ("ke_mean", "mean kinetic energy [J]"),
     ]
     fig, axes = plt.subplots(1, 4, figsize=(15, 3.4))
@@ -228,14 +231,15 @@ def main(argv=None) -> int:
             f"refused {r['refused_steps']}, energy ratio last/first {r['energy_ratio_last_first']}"
         )
         print(
-            f"  {'t [min]':>8} {'max|θ|':>10} {'max K_s':>10} {'K_s/bound':>9} {'max|v|':>8} "
+            f"  {'t [min]':>8} {'max|θ|':>10} {'max K_s':>10} {'K_s/bound':>9} {'max|v|':>8} {'max|q̇|':>8} "
             f"{'KE mean':>10} {'KE max':>10} {'contact':>7} {'NaN':>4} {'refused':>7}"
         )
         for w in r["windows"]:
             ratio = f"{w['max_stiffness_over_bound']:.2f}"
             print(
                 f"  {w['t_end_min']:>8.2f} {w['max_abs_theta']:>10.3g} {w['max_stiffness']:>10.3g} "
-                f"{ratio:>9} {w['max_abs_v']:>8.3g} {w['ke_mean']:>10.3g} {w['ke_max']:>10.3g} "
+                f"{ratio:>9} {w['max_abs_ff']:>8.3g} {w['max_abs_qdot']:>8.3g} {w['ke_mean']:>10.3g} "
+                f"{w['ke_max']:>10.3g} "
                 f"{w['contact_fraction']:>7.0%} {w['nonfinite']:>4} {w['refused']:>7}"
             )
     out = Path(args.out)
