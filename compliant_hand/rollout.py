@@ -90,6 +90,126 @@ class EpisodeLog:
         return cls(arrays, header["meta"], header["metrics"])
 
 
+LOG_KEYS = (
+    "t",
+    "q",
+    "v",
+    "q_des",
+    "q_ref",
+    "tau",
+    "stiffness",
+    "damping",
+    "feedforward",
+    "cost",
+    "objects",
+    "task_joint",
+)
+
+
+class EpisodeRecorder:
+    """Collects one episode's logged time series, contact rows and contact forces.
+
+    Shared by :func:`run_episode` and the live loop (:mod:`compliant_hand.teleop`), so
+    both write the same log layout: the arrays of :data:`LOG_KEYS` plus ``contact_t``,
+    ``contact_body``, ``contact_other``, ``contact_pos`` (world), ``contact_pos_obj``
+    (object frame), ``contact_force`` (normal, N) and ``contact_fvec`` (force on the hand
+    body, world frame, N).
+    """
+
+    def __init__(self, task: Task):
+        self.task = task
+        self.joint = task.spec.success.get("joint")
+        self.obj_id = task.object_ids[0]
+        self.logs: dict[str, list] = {k: [] for k in LOG_KEYS}
+        self.rows: list[tuple] = []
+        self.forces: list[float] = []  # every contact's normal force, at every step
+
+    def add_contacts(self, contacts: Sequence[tuple]) -> None:
+        """Account the normal forces of this step's hand-object contacts."""
+        self.forces.extend(c[3] for c in contacts)
+
+    def sample(self, t: float, q: np.ndarray, v: np.ndarray, out: Any, contacts: Sequence[tuple]) -> None:
+        """Log one sample: the state, the controller output, objects, task joint, contacts."""
+        task, logs = self.task, self.logs
+        values = (
+            t,
+            q,
+            v,
+            out.q_des,
+            task.reference(t),
+            out.tau,
+            out.stiffness,
+            out.damping,
+            out.feedforward,
+            out.cost,
+            task.object_poses(),
+            task.joint_value(self.joint) if self.joint else 0.0,
+        )
+        for key, value in zip(LOG_KEYS, values, strict=True):
+            logs[key].append(np.array(value, dtype=float, copy=True))
+        if contacts:
+            data = task.sim.data
+            rot = data.xmat[self.obj_id].reshape(3, 3)
+            org = data.xpos[self.obj_id]
+            for body, other, pos, fn, f_hand in contacts:
+                self.rows.append((t, body, other, *pos, *(rot.T @ (pos - org)), fn, *f_hand))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The log as arrays (empty arrays of the right shape when nothing was logged)."""
+        nv, n_obj = self.task.hand.nv, len(self.task.object_ids)
+        shapes = {"objects": (0, n_obj, 7), "t": (0,), "cost": (0,), "task_joint": (0,)}
+        arrays = {
+            k: np.asarray(v, dtype=float) if v else np.zeros(shapes.get(k, (0, nv)))
+            for k, v in self.logs.items()
+        }
+        cons = np.asarray(self.rows, dtype=float).reshape(-1, 13)
+        arrays.update(
+            contact_t=cons[:, 0],
+            contact_body=cons[:, 1].astype(int),
+            contact_other=cons[:, 2].astype(int),
+            contact_pos=cons[:, 3:6],
+            contact_pos_obj=cons[:, 6:9],
+            contact_force=cons[:, 9],
+            contact_fvec=cons[:, 10:13],
+        )
+        return arrays
+
+    def meta(
+        self, controller: Controller, seed: int, source: str, hooks: Sequence[Any], log_every: int
+    ) -> dict:
+        """The metadata every result file carries (task, controller and its parameters, seed, source)."""
+        task = self.task
+        sim = task.sim
+        return {
+            "task": task.spec.summary(),
+            "controller": controller.name,
+            "controller_params": controller.params(),
+            "seed": int(seed),
+            "source": source,
+            "hooks": [h.params() for h in hooks],
+            "coupling": task.coupling,
+            "timestep": sim.timestep,
+            "log_every": log_every,
+            "body_names": [sim.model.body(i).name for i in range(sim.model.nbody)],
+            "joint_names": list(task.hand.joint_names),
+            "perturbed_joints": task.perturbed_joints.tolist(),
+            "counters": controller.counters(),
+            "release_time": min((e.t for e in task.spec.events), default=None),
+        }
+
+    def metrics(self, arrays: dict[str, np.ndarray], meta: dict) -> dict[str, float]:
+        """Tracking RMS, mean J_e, contact force statistics and the task's own metrics."""
+        max_f, mean_f = metrics.force_statistics(self.forces)
+        m = {
+            "tracking_rms": metrics.tracking_rms(arrays["q"], arrays["q_des"], self.task.perturbed_joints),
+            "mean_cost": float(np.mean(arrays["cost"])) if arrays["cost"].size else 0.0,
+            "max_contact_force": max_f,
+            "mean_contact_force": mean_f,
+        }
+        m.update(task_metrics(self.task.spec.success, arrays, meta["release_time"], meta))
+        return m
+
+
 def run_episode(
     task: Task,
     controller: Controller,
@@ -122,31 +242,9 @@ def run_episode(
     dt = sim.timestep
     n_steps = int(round(spec.duration / dt))
     effort = hand.effort_limit
-    joint = spec.success.get("joint")
-    obj_id = task.object_ids[0]
-
-    logs: dict[str, list] = {
-        k: []
-        for k in (
-            "t",
-            "q",
-            "v",
-            "q_des",
-            "q_ref",
-            "tau",
-            "stiffness",
-            "damping",
-            "feedforward",
-            "cost",
-            "objects",
-            "task_joint",
-        )
-    }
-    con_rows: list[tuple] = []
+    recorder = EpisodeRecorder(task)
     peak_tau = 0.0
-    all_forces: list[float] = []
     nonfinite = out_of_limit = saturated_steps = 0
-    release_t = min((e.t for e in spec.events), default=None)
 
     state = sim.state()
     for k in range(n_steps):
@@ -169,69 +267,27 @@ def run_episode(
             tau = hook.actuate(t, tau)
         next_state = sim.step(tau)
         contacts = task.hand_object_contacts()
-        all_forces.extend(c[3] for c in contacts)
+        recorder.add_contacts(contacts)
         if k % log_every == 0:
-            logs["t"].append(t)
-            logs["q"].append(state.q)
-            logs["v"].append(state.v)
-            logs["q_des"].append(out.q_des)
-            logs["q_ref"].append(task.reference(t))
-            logs["tau"].append(tau)
-            logs["stiffness"].append(out.stiffness)
-            logs["damping"].append(out.damping)
-            logs["feedforward"].append(out.feedforward)
-            logs["cost"].append(out.cost)
-            logs["objects"].append(task.object_poses())
-            logs["task_joint"].append(task.joint_value(joint) if joint else 0.0)
-            if contacts:
-                rot = sim.data.xmat[obj_id].reshape(3, 3)
-                org = sim.data.xpos[obj_id]
-                for body, other, pos, fn, _ in contacts:
-                    con_rows.append((t, body, other, *pos, *(rot.T @ (pos - org)), fn))
+            recorder.sample(t, state.q, state.v, out._replace(tau=tau), contacts)
         state = next_state
 
-    arrays = {k: np.asarray(v, dtype=float) for k, v in logs.items()}
-    cons = np.asarray(con_rows, dtype=float).reshape(-1, 10)
-    arrays.update(
-        contact_t=cons[:, 0],
-        contact_body=cons[:, 1].astype(int),
-        contact_other=cons[:, 2].astype(int),
-        contact_pos=cons[:, 3:6],
-        contact_pos_obj=cons[:, 6:9],
-        contact_force=cons[:, 9],
+    arrays = recorder.arrays()
+    source = getattr(target_source, "name", "scripted") if target_source is not None else "scripted"
+    meta = recorder.meta(controller, seed, source, hooks, log_every)
+    counters = meta["counters"]
+    m = recorder.metrics(arrays, meta)
+    m.update(
+        {
+            "peak_tau": peak_tau,
+            "nonfinite_torques": float(nonfinite),
+            "out_of_limit_torques": float(out_of_limit),
+            "saturated_steps": float(saturated_steps),
+        }
     )
-    counters = controller.counters()
-    meta = {
-        "task": spec.summary(),
-        "controller": controller.name,
-        "controller_params": controller.params(),
-        "seed": int(seed),
-        "source": getattr(target_source, "name", "scripted") if target_source is not None else "scripted",
-        "hooks": [h.params() for h in hooks],
-        "coupling": task.coupling,
-        "timestep": dt,
-        "log_every": log_every,
-        "body_names": [sim.model.body(i).name for i in range(sim.model.nbody)],
-        "joint_names": list(hand.joint_names),
-        "perturbed_joints": task.perturbed_joints.tolist(),
-        "counters": counters,
-        "release_time": release_t,
-    }
-    max_f, mean_f = metrics.force_statistics(all_forces)
-    m = {
-        "tracking_rms": metrics.tracking_rms(arrays["q"], arrays["q_des"], task.perturbed_joints),
-        "peak_tau": peak_tau,
-        "mean_cost": float(np.mean(arrays["cost"])),
-        "max_contact_force": max_f,
-        "mean_contact_force": mean_f,
-        "nonfinite_torques": float(nonfinite),
-        "out_of_limit_torques": float(out_of_limit),
-        "saturated_steps": float(saturated_steps),
-    }
     for name in ("nonfinite", "clipped", "rate_limited", "stale_events", "saturated"):
         if name in counters:  # the safety layer's counters (target filter, saturation)
             m[f"count_{name}"] = float(counters[name])
-    m.update(task_metrics(spec.success, arrays, release_t, meta))
     return EpisodeLog(arrays, meta, m)
 
 

@@ -36,9 +36,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from compliant_hand import metrics
 from compliant_hand.exceptions import CompliantHandError
-from compliant_hand.rollout import LOG_EVERY, EpisodeLog, task_metrics
+from compliant_hand.rollout import LOG_EVERY, EpisodeLog, EpisodeRecorder
 
 
 # --------------------------------------------------------------------------- clocks
@@ -412,29 +411,10 @@ def run_teleop(
     if hasattr(source, "reset"):
         source.reset()
     limiter = RateLimiter(log_every * dt, clock) if realtime else None
-    joint = task.spec.success.get("joint")
-    obj_id = task.object_ids[0]
-    keys = (
-        "t",
-        "q",
-        "v",
-        "q_des",
-        "q_ref",
-        "tau",
-        "stiffness",
-        "damping",
-        "feedforward",
-        "cost",
-        "objects",
-        "task_joint",
-    )
-    logs: dict[str, list] = {k: [] for k in keys}
-    con_rows: list[tuple] = []
-    all_forces: list[float] = []
+    recorder = EpisodeRecorder(task)
     q_des = task.q0.copy()
     interrupted = False
     k = 0
-    release_t = min((e.t for e in task.spec.events), default=None)
     try:
         for k in range(n_steps):
             t = k * dt
@@ -446,29 +426,10 @@ def run_teleop(
             out_c = controller.compute(state.q, state.v, q_des, dt)
             sim.step(out_c.tau)
             contacts = task.hand_object_contacts()
-            all_forces.extend(c[3] for c in contacts)
+            recorder.add_contacts(contacts)
             if k % log_every == 0:
-                for key, val in (
-                    ("t", t),
-                    ("q", state.q),
-                    ("v", state.v),
-                    ("q_des", out_c.q_des),
-                    ("q_ref", task.reference(t)),
-                    ("tau", out_c.tau),
-                    ("stiffness", out_c.stiffness),
-                    ("damping", out_c.damping),
-                    ("feedforward", out_c.feedforward),
-                    ("cost", out_c.cost),
-                    ("objects", task.object_poses()),
-                    ("task_joint", task.joint_value(joint) if joint else 0.0),
-                ):
-                    logs[key].append(np.array(val, dtype=float, copy=True))
-                if contacts:
-                    rot = sim.data.xmat[obj_id].reshape(3, 3)
-                    org = sim.data.xpos[obj_id]
-                    for body, other, pos, fn, f_hand in contacts:
-                        con_rows.append((t, body, other, *pos, *(rot.T @ (pos - org)), fn, *f_hand))
-                n_logged = len(logs["t"])
+                recorder.sample(t, state.q, state.v, out_c, contacts)
+                n_logged = len(recorder.logs["t"])
                 if viewer is not None and (n_logged - 1) % max(1, viz_every) == 0:
                     viewer.update(
                         sim.data,
@@ -488,73 +449,22 @@ def run_teleop(
     finally:
         if hasattr(source, "close"):
             source.close()
-    log = _make_log(
-        task, controller, source, logs, con_rows, all_forces, release_t, seed, log_every, interrupted, limiter
-    )
+    log = _make_log(recorder, controller, source, seed, log_every, interrupted, limiter)
     path = None
     if out is not None:
         path = log.save(Path(out) / "episode.npz")
     return TeleopResult(log, path, interrupted, limiter.stats() if limiter else None, k + 1 if n_steps else 0)
 
 
-def _make_log(
-    task, controller, source, logs, con_rows, all_forces, release_t, seed, log_every, interrupted, limiter
-) -> EpisodeLog:
-    sim, hand = task.sim, task.hand
-    nv, n_obj = hand.nv, len(task.object_ids)
-    shapes = {
-        "q": (0, nv),
-        "v": (0, nv),
-        "q_des": (0, nv),
-        "q_ref": (0, nv),
-        "tau": (0, nv),
-        "stiffness": (0, nv),
-        "damping": (0, nv),
-        "feedforward": (0, nv),
-        "objects": (0, n_obj, 7),
-    }
-    arrays = {
-        k: (np.asarray(v, dtype=float) if v else np.zeros(shapes.get(k, (0,)))) for k, v in logs.items()
-    }
-    cons = np.asarray(con_rows, dtype=float).reshape(-1, 13)
-    arrays.update(
-        contact_t=cons[:, 0],
-        contact_body=cons[:, 1].astype(int),
-        contact_other=cons[:, 2].astype(int),
-        contact_pos=cons[:, 3:6],
-        contact_pos_obj=cons[:, 6:9],
-        contact_force=cons[:, 9],
-        contact_fvec=cons[:, 10:13],
-    )
-    meta = {
-        "task": task.spec.summary(),
-        "controller": controller.name,
-        "controller_params": controller.params(),
-        "seed": int(seed),
-        "source": getattr(source, "name", type(source).__name__),
-        "hooks": [],
-        "coupling": task.coupling,
-        "timestep": sim.timestep,
-        "log_every": log_every,
-        "body_names": [sim.model.body(i).name for i in range(sim.model.nbody)],
-        "joint_names": list(hand.joint_names),
-        "perturbed_joints": task.perturbed_joints.tolist(),
-        "counters": controller.counters(),
-        "release_time": release_t,
-        "interrupted": bool(interrupted),
-        "realtime": limiter.stats() if limiter is not None else None,
-    }
+def _make_log(recorder, controller, source, seed, log_every, interrupted, limiter) -> EpisodeLog:
+    arrays = recorder.arrays()
+    meta = recorder.meta(controller, seed, getattr(source, "name", type(source).__name__), (), log_every)
+    meta["interrupted"] = bool(interrupted)
+    meta["realtime"] = limiter.stats() if limiter is not None else None
     m: dict[str, float] = {}
     if len(arrays["t"]):
-        max_f, mean_f = metrics.force_statistics(all_forces)
-        m = {
-            "tracking_rms": metrics.tracking_rms(arrays["q"], arrays["q_des"], task.perturbed_joints),
-            "mean_cost": float(np.mean(arrays["cost"])),
-            "max_contact_force": max_f,
-            "mean_contact_force": mean_f,
-        }
         try:
-            m.update(task_metrics(task.spec.success, arrays, release_t, meta))
+            m = recorder.metrics(arrays, meta)
         except (ValueError, IndexError, KeyError):  # pragma: no cover - very short recordings
             pass
     return EpisodeLog(arrays, meta, m)
