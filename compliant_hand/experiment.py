@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +23,7 @@ from compliant_hand.assets import tasks_dir
 from compliant_hand.controllers.registry import from_config
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.io import atomic_write_json, atomic_write_text
+from compliant_hand.parallel import run_jobs
 from compliant_hand.rollout import EpisodeLog, run_episode
 from compliant_hand.scenarios import ALL_TASKS, load_scenario, make_task
 from compliant_hand.scenarios.teachnet_source import make_source
@@ -131,37 +130,16 @@ def run_trials(
             for s in range(seed, seed + trials):
                 current = _episode_is_current(episode_path(out, t, c, s, source), key)
                 (done if current else jobs).append((t, c, s))
-    workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
     payload = [(t, c, s, str(out), coupling, source) for t, c, s in jobs]
-    bar = _progress(len(payload), progress, f"{len(done)} done, running")
-    if workers == 1:
-        for job in payload:
-            _run_one(job)
-            bar.update(1)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for fut in as_completed([pool.submit(_run_one, j) for j in payload]):
-                fut.result()
-                bar.update(1)
-    bar.close()
+    run_jobs(
+        _run_one,
+        payload,
+        workers=workers,
+        progress=progress,
+        desc=f"{len(done)} done, running",
+        unit="episode",
+    )
     return [(t, c, s) for t in tasks for c in controllers for s in range(seed, seed + trials)]
-
-
-def _progress(total: int, enabled: bool, desc: str):
-    try:
-        from tqdm import tqdm
-
-        return tqdm(total=total, disable=not enabled, desc=desc, unit="episode")
-    except ImportError:  # pragma: no cover - tqdm is a core dependency
-
-        class _Null:
-            def update(self, n):
-                pass
-
-            def close(self):
-                pass
-
-        return _Null()
 
 
 def summarise(

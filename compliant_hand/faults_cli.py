@@ -16,15 +16,14 @@ import argparse
 import contextlib
 import json
 import math
-import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from compliant_hand.exceptions import CompliantHandError, InvalidParameterError
+from compliant_hand.parallel import run_jobs
 
 _TASK_CACHE: dict[str, Any] = {}
 TASK_METRIC = {
@@ -165,26 +164,9 @@ def run_campaign(
         (f, t, c, s) for f in faults for t in tasks for c in controllers for s in range(seed, seed + trials)
     ]
     jobs = [r for r in all_runs if _load(run_path(out, *r)) is None]
-    workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
     payload = [(f, t, c, s, str(out)) for f, t, c, s in jobs]
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=len(payload),
-        disable=not progress,
-        desc=f"faults: {len(all_runs) - len(jobs)} done, running",
-        unit="run",
-    )
-    if workers == 1 or len(payload) <= 1:
-        for job in payload:
-            _job(job)
-            bar.update(1)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for fut in as_completed([pool.submit(_job, j) for j in payload]):
-                fut.result()
-                bar.update(1)
-    bar.close()
+    desc = f"faults: {len(all_runs) - len(jobs)} done, running"
+    run_jobs(_job, payload, workers=workers, progress=progress, desc=desc, unit="run")
     config = {
         "tasks": list(tasks),
         "controllers": list(controllers),

@@ -25,7 +25,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from compliant_hand.controllers.safety import TargetFilter
+from compliant_hand.controllers.safety import TargetFilter, per_joint
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError, UnknownNameError
 from compliant_hand.hand_model import HandModel
 
@@ -60,29 +60,6 @@ class ControlOutput(NamedTuple):
     q_des: np.ndarray
     saturated: np.ndarray
     tau_unsaturated: np.ndarray
-
-
-def per_joint(
-    value: npt.ArrayLike, nv: int, name: str, *, nonneg: bool = True, allow_inf: bool = False
-) -> np.ndarray:
-    """A scalar or (nv,) parameter as a float64 (nv,) array, validated.
-
-    Raises:
-        InvalidParameterError: wrong shape, NaN, negative (with ``nonneg``) or infinite
-            (unless ``allow_inf``).
-    """
-    arr = np.asarray(value, dtype=float)
-    try:
-        arr = np.broadcast_to(arr, (nv,)).copy()
-    except ValueError:
-        raise InvalidParameterError(
-            f"{name} must be a scalar or an array of shape ({nv},), got shape {arr.shape}"
-        ) from None
-    if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
-        raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
-    if nonneg and (arr < 0).any():
-        raise InvalidParameterError(f"{name} must be >= 0, got {arr.tolist()}")
-    return arr
 
 
 def inertia_diagonal(hand: HandModel) -> np.ndarray:

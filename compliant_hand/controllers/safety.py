@@ -19,9 +19,15 @@ import numpy.typing as npt
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
 
 
-def _per_joint(value: npt.ArrayLike | None, nv: int, name: str, default: np.ndarray) -> np.ndarray:
-    if value is None:
-        return default.astype(float).copy()
+def per_joint(
+    value: npt.ArrayLike, nv: int, name: str, *, nonneg: bool = True, allow_inf: bool = False
+) -> np.ndarray:
+    """A scalar or (nv,) parameter as a float64 (nv,) array, validated.
+
+    Raises:
+        InvalidParameterError: wrong shape, NaN, negative (with ``nonneg``) or infinite
+            (unless ``allow_inf``).
+    """
     arr = np.asarray(value, dtype=float)
     try:
         arr = np.broadcast_to(arr, (nv,)).copy()
@@ -29,9 +35,18 @@ def _per_joint(value: npt.ArrayLike | None, nv: int, name: str, default: np.ndar
         raise InvalidParameterError(
             f"{name} must be a scalar or an array of shape ({nv},), got shape {arr.shape}"
         ) from None
-    if np.isnan(arr).any():
-        raise InvalidParameterError(f"{name} must not contain NaN")
+    if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
+        raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
+    if nonneg and (arr < 0).any():
+        raise InvalidParameterError(f"{name} must be >= 0, got {arr.tolist()}")
     return arr
+
+
+def _per_joint(value: npt.ArrayLike | None, nv: int, name: str, default: float) -> np.ndarray:
+    """Like :func:`per_joint` but ±inf allowed (no limit), any sign, and a default for None."""
+    if value is None:
+        return np.full(nv, float(default))
+    return per_joint(value, nv, name, nonneg=False, allow_inf=True)
 
 
 class TargetFilter:
@@ -78,12 +93,11 @@ class TargetFilter:
         stale_after: float | None = 0.5,
     ):
         self.nv = int(nv)
-        inf = np.full(self.nv, np.inf)
-        self.lower = _per_joint(lower, self.nv, "lower", -inf)
-        self.upper = _per_joint(upper, self.nv, "upper", inf)
+        self.lower = _per_joint(lower, self.nv, "lower", -math.inf)
+        self.upper = _per_joint(upper, self.nv, "upper", math.inf)
         if (self.lower > self.upper).any():
             raise InvalidParameterError("lower joint limits must not exceed upper ones")
-        vmax = _per_joint(max_velocity, self.nv, "max_velocity", inf)
+        vmax = _per_joint(max_velocity, self.nv, "max_velocity", math.inf)
         vmax[~(vmax > 0)] = np.inf
         self.max_velocity = vmax
         self._rate_limited = bool(np.isfinite(vmax).any())
