@@ -61,6 +61,13 @@ def _gain_check(ctrl, log) -> dict[str, Any]:
     }
 
 
+def fault_run_key(fault_name: str, task_name: str, controller: str) -> str:
+    """What a run file must have been made with to be reused on resume (see experiment.run_key)."""
+    from compliant_hand.experiment import run_key
+
+    return f"{fault_name}|{run_key(task_name, controller, 'none', 'scripted')}"
+
+
 def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=None) -> dict[str, Any]:
     """Run one episode of ``task_name`` with ``controller`` under fault ``fault_name``; return its record."""
     from compliant_hand.controllers.registry import from_config
@@ -79,6 +86,7 @@ def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=No
     ctrl = from_config(controller, hand, controller_config(controller))
     friction = fault.plant_friction(task) if fault.plant_friction is not None else None
     record: dict[str, Any] = {
+        "run_key": fault_run_key(fault_name, task_name, controller),
         "fault": fault_name,
         "fault_kind": fault.kind,
         "fault_params": fault.params,
@@ -163,7 +171,8 @@ def run_campaign(
     all_runs = [
         (f, t, c, s) for f in faults for t in tasks for c in controllers for s in range(seed, seed + trials)
     ]
-    jobs = [r for r in all_runs if _load(run_path(out, *r)) is None]
+    keys = {(f, t, c): fault_run_key(f, t, c) for f in faults for t in tasks for c in controllers}
+    jobs = [r for r in all_runs if (_load(run_path(out, *r)) or {}).get("run_key") != keys[r[:3]]]
     payload = [(f, t, c, s, str(out)) for f, t, c, s in jobs]
     desc = f"faults: {len(all_runs) - len(jobs)} done, running"
     run_jobs(_job, payload, workers=workers, progress=progress, desc=desc, unit="run")
