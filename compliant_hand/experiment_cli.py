@@ -96,6 +96,14 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
 
 
+def _trial_options(p: argparse.ArgumentParser, *, trials: int, out: str) -> None:
+    p.add_argument("--trials", type=int, default=trials)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--coupling", default="none", choices=["none", "j0"])
+    p.add_argument("--source", default="scripted", choices=["scripted", "teachnet"], help=SOURCE_HELP)
+    _common(p, out)
+
+
 def register(sub) -> None:
     """Add the task commands to the ``compliant-hand`` parser."""
     p = sub.add_parser("tasks", help="list the registered task scenarios")
@@ -104,31 +112,13 @@ def register(sub) -> None:
     p = sub.add_parser("run", help="run trials of one task with one controller")
     p.add_argument("task")
     p.add_argument("--controller", default="adaptive", choices=["adaptive", "fixed", "position"])
-    p.add_argument("--trials", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--coupling", default="none", choices=["none", "j0"])
-    p.add_argument(
-        "--source",
-        default="scripted",
-        choices=["scripted", "teachnet"],
-        help=SOURCE_HELP,
-    )
-    _common(p, "out/run")
+    _trial_options(p, trials=1, out="out/run")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("compare", help="tasks x controllers x trials, with summary and figures")
     p.add_argument("--tasks", type=_tasks_arg, default=_tasks_arg("all"), help="comma list or 'all'")
     p.add_argument("--controllers", type=_csv, default=["adaptive", "fixed", "position"])
-    p.add_argument("--trials", type=int, default=10)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--coupling", default="none", choices=["none", "j0"])
-    p.add_argument(
-        "--source",
-        default="scripted",
-        choices=["scripted", "teachnet"],
-        help=SOURCE_HELP,
-    )
-    _common(p, "out/compare")
+    _trial_options(p, trials=10, out="out/compare")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("demo", help="the README's main job: the full comparison with few trials")
