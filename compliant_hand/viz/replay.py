@@ -31,7 +31,6 @@ from compliant_hand.viz.viewer import (
     CONTACT_SLOTS,
     ROOT,
     HandViewer,
-    RecordingWindow,
     contact_arrow_pose,
     force_color,
     legend_html,
@@ -106,18 +105,9 @@ def build_replay(
     n_frames = int(np.floor((t_log[-1] - t_log[0]) * fps + 1e-9)) + 1
     times = np.arange(n_frames) / fps
     samples = np.clip(np.searchsorted(t_log, t_log[0] + times - 1e-9), 0, len(t_log) - 1)
-    vis = vis if vis is not None else meshcat.Visualizer(window=RecordingWindow())
-    hand_ids = {int(i) for i in task.hand_body_ids}
-    viewer = HandViewer(
-        task.sim.model,
-        task.hand.joint_names,
-        task.spec.objects,
-        vis=vis,
-        quantity=quantity,
-        hand_bodies=hand_ids,
-    )
     data = _set_state(task, log, int(samples[0]))
-    viewer.build(data, a[quantity][samples[0]])
+    viewer = HandViewer.for_task(task, vis=vis, quantity=quantity, data=data, values=a[quantity][samples[0]])
+    vis = viewer.vis
     lay = viewer.layout
     anim = ma.Animation(default_framerate=fps)
     ct = np.asarray(a.get("contact_t", np.zeros(0)), float)

@@ -550,8 +550,14 @@ class HandViewer:
 
     # ---- construction
     @classmethod
-    def for_task(cls, task, *, vis=None, quantity: str = "stiffness", serve: bool = False) -> HandViewer:
-        """A viewer of ``task`` (offline unless ``serve`` or ``vis``), built at the task's current state."""
+    def for_task(
+        cls, task, *, vis=None, quantity: str = "stiffness", serve: bool = False, data=None, values=None
+    ) -> HandViewer:
+        """A viewer of ``task`` (offline unless ``serve`` or ``vis``).
+
+        It is built at ``data`` (default: the task's current MuJoCo state) with link colours
+        from ``values`` (per-joint ``quantity``; default none yet).
+        """
         if vis is None:
             vis = start_server() if serve else meshcat.Visualizer(window=RecordingWindow())
         ids = {int(i) for i in task.hand_body_ids}
@@ -563,7 +569,7 @@ class HandViewer:
             quantity=quantity,
             hand_bodies=ids,
         )
-        viewer.build(task.sim.data)
+        viewer.build(task.sim.data if data is None else data, values)
         return viewer
 
     @classmethod
