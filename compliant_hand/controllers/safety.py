@@ -145,12 +145,7 @@ class TargetFilter:
         """
         if not (0.0 <= dt < math.inf):  # also rejects NaN
             raise InvalidParameterError(f"TargetFilter: dt must be finite and >= 0 [s], got {dt!r}")
-        try:
-            raw = np.asarray(q_des, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidStateError(f"q_des must be a numeric array of size {self.nv}: {exc}") from None
-        if raw.shape != (self.nv,):
-            raise InvalidStateError(f"q_des must have shape ({self.nv},), got shape {raw.shape}")
+        raw = self._numeric(q_des, "q_des")
         c = self._counts
         c["steps"] += 1
         all_finite = bool(np.isfinite(raw).all())
@@ -205,16 +200,21 @@ class TargetFilter:
         self._target = out
         return out.copy()
 
+    def _numeric(self, value: npt.ArrayLike, name: str) -> np.ndarray:
+        """``value`` as a float64 (nv,) array; non-finite entries are allowed (the filter handles them)."""
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidStateError(f"{name} must be a numeric array of size {self.nv}: {exc}") from None
+        if arr.shape != (self.nv,):
+            raise InvalidStateError(f"{name} must have shape ({self.nv},), got shape {arr.shape}")
+        return arr
+
     def filter_velocity(self, v_des: npt.ArrayLike | None) -> np.ndarray | None:
         """Desired velocity with non-finite entries replaced by 0 (counted); ``None`` stays ``None``."""
         if v_des is None:
             return None
-        try:
-            arr = np.asarray(v_des, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidStateError(f"v_des must be a numeric array of size {self.nv}: {exc}") from None
-        if arr.shape != (self.nv,):
-            raise InvalidStateError(f"v_des must have shape ({self.nv},), got shape {arr.shape}")
+        arr = self._numeric(v_des, "v_des")
         finite = np.isfinite(arr)
         if not finite.all():
             self._counts["nonfinite_velocity"] += int(self.nv - np.count_nonzero(finite))
