@@ -9,12 +9,16 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+import yaml
 
 from compliant_hand.controllers.adaptive_impedance_controller import AdaptiveImpedanceController
 from compliant_hand.controllers.controller import Controller
 from compliant_hand.controllers.fixed_impedance_controller import FixedImpedanceController
 from compliant_hand.controllers.position_controller import PositionController
+from compliant_hand.assets import tasks_dir
 from compliant_hand.exceptions import InvalidParameterError, UnknownNameError
 from compliant_hand.hand_model import HandModel
 
@@ -106,3 +110,22 @@ def from_config(name: str, hand: HandModel, mapping: Mapping[str, Any] | None) -
     if bad:
         raise InvalidParameterError(f"controller configuration keys must be strings, got {bad[0]!r}")
     return make_controller(name, hand, **dict(mapping))
+
+
+def controller_config(name: str, config_dir: Path | None = None) -> dict:
+    """Parameters of controller ``name`` from ``tasks/controllers/NAME.yaml`` (safe YAML).
+
+    These are the settings the task campaigns run each controller with (from the
+    documented gain sweep). Raises :class:`UnknownNameError` for a name without a file.
+    """
+    path = (config_dir or tasks_dir() / "controllers") / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in path.parent.glob("*.yaml")) or list(CONTROLLERS)
+        raise UnknownNameError("controller", str(name), known)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise InvalidParameterError(f"{path.name}: invalid controller config YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise InvalidParameterError(f"{path.name}: expected a mapping of controller parameters")
+    return data

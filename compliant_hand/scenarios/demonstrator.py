@@ -32,8 +32,8 @@ def finger_joints(hand: HandModel, finger: str) -> list[int]:
     ]
 
 
-def _tip_finger(tip: str) -> str:
-    # rh_fftip -> FF, rh_thtip -> TH
+def finger_of_tip(tip: str) -> str:
+    """Finger label of a fingertip frame: ``rh_fftip`` -> ``FF``, ``rh_thtip`` -> ``TH``."""
     return tip.split("_")[-1][:2].upper()
 
 
@@ -65,7 +65,7 @@ def solve_tip_ik(
         frame_ids[tip] = model.getFrameId(tip)
     active = np.zeros(hand.nv, dtype=bool)
     for tip in targets:
-        active[finger_joints(hand, _tip_finger(tip))] = True
+        active[finger_joints(hand, finger_of_tip(tip))] = True
     q = np.array(q_start, dtype=float)
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
     residual = {}

@@ -45,22 +45,9 @@ import numpy as np
 import yaml
 
 from compliant_hand.exceptions import CompliantHandError
+from compliant_hand.scenarios.success import SUCCESS_KINDS
 
 FINGERS = ("TH", "FF", "MF", "RF", "LF")
-SUCCESS_KINDS = {
-    "hold": {"kind", "object", "min_hold_time", "max_slip"},
-    "door": {"kind", "joint", "min_angle"},
-    "cap": {"kind", "joint", "min_angle"},
-    "touch": {
-        "kind",
-        "surface",
-        "fingers",
-        "settle_time",
-        "min_contact_fraction",
-        "slip_threshold",
-        "slip_window",
-    },
-}
 TOP_KEYS = {
     "name",
     "version",
@@ -329,7 +316,8 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         or success["kind"] not in SUCCESS_KINDS
     ):
         raise ScenarioError(path, "success.kind", f"expected one of {', '.join(SUCCESS_KINDS)}")
-    _check_keys(path, "success", success, SUCCESS_KINDS[success["kind"]], SUCCESS_KINDS[success["kind"]])
+    keys = set(SUCCESS_KINDS[success["kind"]].keys)
+    _check_keys(path, "success", success, keys, keys)
     for key, value in success.items():
         if key in ("kind", "object", "joint", "surface"):
             continue

@@ -7,9 +7,15 @@ import numpy as np
 
 from compliant_hand.exceptions import UnknownNameError
 from compliant_hand.hand_model import HandModel
-from compliant_hand.scenarios.demonstrator import Reference, TeleopTargets, finger_joints, resolve_keyframes
+from compliant_hand.scenarios.demonstrator import (
+    Reference,
+    TeleopTargets,
+    finger_joints,
+    finger_of_tip,
+    resolve_keyframes,
+)
 from compliant_hand.scenarios.scenario import ScenarioError, ScenarioSpec
-from compliant_hand.sim import HandSim, build_scene
+from compliant_hand.sim import Contact, HandSim, build_scene
 
 
 class Task:
@@ -17,19 +23,28 @@ class Task:
 
     Args:
         spec: the validated scenario.
-        coupling: plant actuation, ``"none"`` (24 torque-controlled joints) or ``"j0"``.
+        hand: the hand to run it with (default: the project's Shadow hand). Its gravity is
+            set to the scenario's mounting (the model is changed in place).
+        coupling: plant actuation, ``"none"`` (every joint torque-controlled) or ``"j0"``
+            (Shadow hand: J1 + J2 of each finger through one tendon motor).
 
     Attributes:
         hand: the Pinocchio model (gravity set to the scenario's mounting).
         sim: the MuJoCo plant with the task's objects.
+        finger_bodies: finger label (``"FF"``, ``"TH"``, ...) -> MuJoCo body id of the link
+            that carries its fingertip frame (the distal phalanx).
         reference: the clean demonstrator reference q_ref(t).
         q0: the hand's initial configuration (nv,) [rad].
     """
 
-    def __init__(self, spec: ScenarioSpec, *, coupling: str = "none"):
+    def __init__(self, spec: ScenarioSpec, *, hand: HandModel | None = None, coupling: str = "none"):
         self.spec = spec
         self.coupling = coupling
-        self.hand = HandModel.shadow_hand(gravity=spec.gravity)
+        if hand is None:
+            hand = HandModel.shadow_hand(gravity=spec.gravity)
+        else:
+            hand.set_gravity(spec.gravity)
+        self.hand = hand
         q0 = self.hand.neutral()
         for name, value in spec.initial_pose.items():
             try:
@@ -59,6 +74,9 @@ class Task:
         )
         self._is_hand_body = np.zeros(model.nbody, dtype=bool)
         self._is_hand_body[self.hand_body_ids] = True
+        self._body_names = [model.body(i).name for i in range(model.nbody)]
+        self._geom_names = [model.geom(i).name or f"geom{i}" for i in range(model.ngeom)]
+        self.finger_bodies = self._finger_bodies()
         self._wrench = np.zeros(6)
         self._support_geoms = {}
         for event in spec.events:
@@ -86,6 +104,17 @@ class Task:
 
     def _hand_link_names(self) -> list[str]:
         return [f.name for f in self.hand.model.frames]
+
+    def _finger_bodies(self) -> dict[str, int]:
+        """Finger label -> MuJoCo body moved by the joint that carries the finger's tip frame."""
+        pin_model, model = self.hand.model, self.sim.model
+        out = {}
+        for tip in self.hand.tip_frames:
+            joint = pin_model.names[pin_model.frames[pin_model.getFrameId(tip)].parentJoint]
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
+            if jid >= 0:
+                out[finger_of_tip(tip)] = int(model.jnt_bodyid[jid])
+        return out
 
     def teleop_targets(self, seed: int) -> TeleopTargets:
         """The TeachNet-like target stream of one episode."""
@@ -128,18 +157,19 @@ class Task:
             raise ScenarioError(self.spec.path, "success.joint", f"no joint {joint!r} in the scene")
         return float(self.sim.data.qpos[model.jnt_qposadr[jid]])
 
-    def hand_object_contacts(self) -> list[tuple[int, int, np.ndarray, float, np.ndarray]]:
-        """Contacts between a hand body and a non-hand body.
+    def hand_object_contacts(self) -> list[Contact]:
+        """Active contacts between a hand body and a non-hand body, hand link first.
 
-        Returns:
-            Tuples (hand body id, other body id, world position (3,), normal force [N],
-            world force on the hand body (3,)).
+        ``body1`` is the hand link, ``body2`` what it touches (object or scenery); ``force``
+        is the force on body2 from the hand (world frame, from ``mj_contactForce``), so
+        ``-force`` acts on the hand; ``normal`` points from the hand into the other body.
         """
         model, data = self.sim.model, self.sim.data
         if data.ncon == 0:
             return []
         contact = data.contact
-        bodies = model.geom_bodyid[contact.geom]  # (ncon, 2)
+        geoms = contact.geom  # (ncon, 2)
+        bodies = model.geom_bodyid[geoms]
         is_hand = self._is_hand_body[bodies]
         selected = np.flatnonzero((is_hand[:, 0] != is_hand[:, 1]) & (contact.efc_address >= 0))
         if selected.size == 0:
@@ -152,9 +182,19 @@ class Task:
         frames = contact.frame[selected].reshape(-1, 3, 3)  # rows: normal, tangents (world)
         world = np.einsum("kji,kj->ki", frames, local)  # force on geom2 from geom1
         hand_first = is_hand[selected, 0]
-        world[hand_first] *= -1.0  # report the force on the hand body
-        pair = bodies[selected]
+        sign = np.where(hand_first, 1.0, -1.0)[:, None]
+        force = world * sign  # on the other body, from the hand
+        normal = frames[:, 0, :] * sign
+        pair, gpair = bodies[selected], geoms[selected]
         hand_body = np.where(hand_first, pair[:, 0], pair[:, 1]).tolist()
         other = np.where(hand_first, pair[:, 1], pair[:, 0]).tolist()
+        hand_geom = np.where(hand_first, gpair[:, 0], gpair[:, 1]).tolist()
+        other_geom = np.where(hand_first, gpair[:, 1], gpair[:, 0]).tolist()
         positions = contact.pos[selected]
-        return list(zip(hand_body, other, positions, local[:, 0].tolist(), world, strict=True))
+        bn, gn = self._body_names, self._geom_names
+        return [
+            Contact(bn[h], bn[o], gn[hg], gn[og], p, n, f, fn, h, o)
+            for h, o, hg, og, p, n, f, fn in zip(
+                hand_body, other, hand_geom, other_geom, positions, normal, force, local[:, 0].tolist(), strict=True
+            )
+        ]

@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 from compliant_hand.exceptions import InvalidStateError, ModelLoadError
 from compliant_hand.hand_model import HandModel, check_vector
+from compliant_hand.sim.contact import Contact
 from compliant_hand.sim.joint_map import JointMap
 from compliant_hand.sim.scene import DEFAULT_TIMESTEP, build_hand_spec
 
@@ -27,29 +28,6 @@ class HandState(NamedTuple):
     q: np.ndarray
     v: np.ndarray
     t: float
-
-
-class Contact(NamedTuple):
-    """One active contact, as MuJoCo resolved it.
-
-    Attributes:
-        body1, body2: names of the two bodies.
-        geom1, geom2: names (or ``"geom<id>"``) of the two geoms.
-        position: contact point in the world frame (3,) [m].
-        normal: unit contact normal in the world frame, from geom1 to geom2 (3,).
-        force: contact force on geom2 from geom1 in the world frame (3,) [N]
-            (normal component ``force @ normal`` ≥ 0).
-        normal_force: magnitude of the normal component [N].
-    """
-
-    body1: str
-    body2: str
-    geom1: str
-    geom2: str
-    position: np.ndarray
-    normal: np.ndarray
-    force: np.ndarray
-    normal_force: float
 
 
 class HandSim:
@@ -235,6 +213,8 @@ class HandSim:
                     frame[0].copy(),
                     force,
                     float(wrench[0]),
+                    int(self.model.geom_bodyid[con.geom1]),
+                    int(self.model.geom_bodyid[con.geom2]),
                 )
             )
         return out
