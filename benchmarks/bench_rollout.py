@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     rtf: dict[str, float] = {}
     for name in CONTROLLERS:
         controller = make_controller(name, task.hand)
-        wall = _best_wall(lambda c=controller: run_episode(task, c, args.seed), args.repeats)
+        wall = _best_wall(lambda c=controller: run_episode(task, c, seed=args.seed), args.repeats)
         rtf[name] = duration / wall
         print(f"{name:>12}: wall={wall:.3f}s rtf={rtf[name]:.2f}")
     wall = _best_wall(lambda: zero_torque_episode(task), args.repeats)

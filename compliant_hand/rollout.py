@@ -1,94 +1,39 @@
-"""run_episode: the single loop that wires target source, controller and plant together.
+"""run_episode: the one loop that wires a target source, a controller and the plant together.
 
-One control step (1 kHz, the plant's timestep): scripted events → target (TeachNet-like
-stream) → ``controller.compute`` (filter, model terms, saturation) → ``HandSim.step``.
-Forces and torques are tracked every step; the time series are logged every
-``log_every`` steps (100 Hz by default).
+One control step (1 kHz, the plant's timestep)::
+
+    task.apply_events(t)                      # scripted scene events (support removal)
+    q_des = source(t)                         # None: hold the last target, fresh=False
+    hooks: q_des, (q, v) altered              # faults, disturbances
+    out = controller.compute(q, v, q_des, dt) # filter, gains, model term, saturation
+    hooks: tau altered
+    sim.step(tau)                             # MuJoCo
+    contacts = task.hand_object_contacts()    # every step (force statistics)
+    every log_every steps: record, observers.sample(...), pacer.wait()
+
+The same loop serves the campaigns (no pacer: as fast as it can) and live teleoperation
+(a wall-clock :class:`~compliant_hand.pacing.RateLimiter` as pacer and the meshcat viewer
+as an observer), so both write the same log layout (:class:`EpisodeRecorder`).
 """
 
 from __future__ import annotations
 
-import json
-from collections.abc import Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Protocol
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from compliant_hand import metrics
 from compliant_hand.controllers import Controller
-from compliant_hand.io import atomic_save_npz, load_npz
+from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.hooks import EpisodeHook, EpisodeObserver
+from compliant_hand.results import EpisodeLog
+from compliant_hand.scenarios.success import task_metrics
 from compliant_hand.scenarios.task import Task
+from compliant_hand.sim import Contact
+from compliant_hand.targets import ScriptedSource, TargetSource
 
 LOG_EVERY = 10  # control steps between logged samples
-
-
-class EpisodeHook(Protocol):
-    """Something that alters one stage of the loop (a fault, a disturbance).
-
-    Every method has a pass-through default in :class:`PassThrough`; a hook overrides the
-    stages it changes. Hooks compose in order (the first one sees the clean signal).
-    """
-
-    def reset(self, seed: int) -> None:
-        """Start an episode (draw the random parameters)."""
-
-    def target(self, t: float, q_des: np.ndarray) -> np.ndarray:
-        """Alter the target the controller receives (nv,) [rad]; may return NaN entries."""
-
-    def sense(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Alter the joint state the controller measures."""
-
-    def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
-        """Alter the torque that reaches the plant (nv,) [N m]."""
-
-    def params(self) -> dict[str, Any]:
-        """JSON-serialisable description, written into the result files."""
-
-
-class PassThrough:
-    """Base class for hooks: every stage passes its input through unchanged."""
-
-    name = "none"
-
-    def reset(self, seed: int) -> None:  # noqa: D102
-        pass
-
-    def target(self, t: float, q_des: np.ndarray) -> np.ndarray:  # noqa: D102
-        return q_des
-
-    def sense(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
-        return q, v
-
-    def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:  # noqa: D102
-        return tau
-
-    def params(self) -> dict[str, Any]:  # noqa: D102
-        return {"name": self.name}
-
-
-@dataclass
-class EpisodeLog:
-    """Time series of one episode (arrays) plus its metadata and metrics."""
-
-    arrays: dict[str, np.ndarray]
-    meta: dict[str, Any]
-    metrics: dict[str, float] = field(default_factory=dict)
-
-    def save(self, path: str | Path) -> Path:
-        """Write an ``.npz`` atomically (metadata and metrics as a JSON string, no pickle)."""
-        header = json.dumps({"meta": self.meta, "metrics": self.metrics}, default=float)
-        arrays = {**self.arrays, "header": np.array(header)}
-        return atomic_save_npz(path, True, **arrays)  # type: ignore[arg-type]  # keywords are arrays, not `compress`
-
-    @classmethod
-    def load(cls, path: str | Path) -> EpisodeLog:
-        """Read an episode written by :meth:`save`."""
-        arrays = load_npz(path)
-        header = json.loads(str(arrays.pop("header")))
-        return cls(arrays, header["meta"], header["metrics"])
-
 
 LOG_KEYS = (
     "t",
@@ -109,11 +54,11 @@ LOG_KEYS = (
 class EpisodeRecorder:
     """Collects one episode's logged time series, contact rows and contact forces.
 
-    Shared by :func:`run_episode` and the live loop (:mod:`compliant_hand.teleop`), so
-    both write the same log layout: the arrays of :data:`LOG_KEYS` plus ``contact_t``,
-    ``contact_body``, ``contact_other``, ``contact_pos`` (world), ``contact_pos_obj``
-    (object frame), ``contact_force`` (normal, N) and ``contact_fvec`` (force on the hand
-    body, world frame, N).
+    The log holds the arrays of :data:`LOG_KEYS` (one row per logged sample) plus one row
+    per hand contact at each logged sample: ``contact_t`` [s], ``contact_body`` (hand
+    link, MuJoCo body id), ``contact_other`` (the touched body), ``contact_pos`` (world
+    [m]), ``contact_pos_obj`` (in the first object's frame [m]), ``contact_force``
+    (normal force [N]) and ``contact_fvec`` (force on the hand link, world frame [N]).
     """
 
     def __init__(self, task: Task):
@@ -124,11 +69,11 @@ class EpisodeRecorder:
         self.rows: list[tuple] = []
         self.forces: list[float] = []  # every contact's normal force, at every step
 
-    def add_contacts(self, contacts: Sequence[tuple]) -> None:
-        """Account the normal forces of this step's hand-object contacts."""
-        self.forces.extend(c[3] for c in contacts)
+    def add_contacts(self, contacts: Sequence[Contact]) -> None:
+        """Account the normal forces of this step's hand contacts."""
+        self.forces.extend(c.normal_force for c in contacts)
 
-    def sample(self, t: float, q: np.ndarray, v: np.ndarray, out: Any, contacts: Sequence[tuple]) -> None:
+    def sample(self, t: float, q: np.ndarray, v: np.ndarray, out: Any, contacts: Sequence[Contact]) -> None:
         """Log one sample: the state, the controller output, objects, task joint, contacts."""
         task, logs = self.task, self.logs
         values = (
@@ -151,8 +96,11 @@ class EpisodeRecorder:
             data = task.sim.data
             rot = data.xmat[self.obj_id].reshape(3, 3)
             org = data.xpos[self.obj_id]
-            for body, other, pos, fn, f_hand in contacts:
-                self.rows.append((t, body, other, *pos, *(rot.T @ (pos - org)), fn, *f_hand))
+            for c in contacts:
+                pos = c.position
+                self.rows.append(
+                    (t, c.body1_id, c.body2_id, *pos, *(rot.T @ (pos - org)), c.normal_force, *(-c.force))
+                )
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The log as arrays (empty arrays of the right shape when nothing was logged)."""
@@ -175,22 +123,28 @@ class EpisodeRecorder:
         return arrays
 
     def meta(
-        self, controller: Controller, seed: int, source: str, hooks: Sequence[Any], log_every: int
+        self, controller: Controller, seed: int, source: Any, hooks: Sequence[Any], log_every: int
     ) -> dict:
         """The metadata every result file carries (task, controller and its parameters, seed, source)."""
         task = self.task
         sim = task.sim
+        names = [sim.model.body(i).name for i in range(sim.model.nbody)]
         return {
             "task": task.spec.summary(),
             "controller": controller.name,
             "controller_params": controller.params(),
             "seed": int(seed),
-            "source": source,
+            "source": getattr(source, "name", type(source).__name__),
+            "source_params": source.params() if hasattr(source, "params") else {},
             "hooks": [h.params() for h in hooks],
             "coupling": task.coupling,
             "timestep": sim.timestep,
             "log_every": log_every,
-            "body_names": [sim.model.body(i).name for i in range(sim.model.nbody)],
+            "hand": task.hand.name,
+            "body_names": names,
+            "hand_bodies": [names[i] for i in task.hand_body_ids],
+            "object_bodies": list(task.spec.objects),
+            "finger_bodies": {f: names[b] for f, b in task.finger_bodies.items()},
             "joint_names": list(task.hand.joint_names),
             "perturbed_joints": task.perturbed_joints.tolist(),
             "counters": controller.counters(),
@@ -213,118 +167,140 @@ class EpisodeRecorder:
 def run_episode(
     task: Task,
     controller: Controller,
-    seed: int,
+    source: TargetSource | None = None,
     *,
-    log_every: int = LOG_EVERY,
+    seed: int = 0,
     hooks: Sequence[EpisodeHook] = (),
-    target_source: Any = None,
+    observers: Sequence[EpisodeObserver] = (),
+    pacer: Any = None,
+    duration: float | None = None,
+    log_every: int = LOG_EVERY,
+    stop_on_interrupt: bool = False,
+    on_step: Callable[[int, float], None] | None = None,
 ) -> EpisodeLog:
-    """Run one episode of ``task`` with ``controller``; deterministic for a given seed.
+    """Run one episode of ``task`` with ``controller``; deterministic for a given seed (no pacer).
 
     Args:
         task: the compiled scenario (reset here).
-        controller: any :class:`~compliant_hand.controllers.Controller` built for ``task.hand``.
-        seed: seeds the TeachNet-like perturbation (bias and noise) and the hooks.
-        log_every: control steps between logged samples.
+        controller: any :class:`~compliant_hand.controllers.Controller` built for ``task.hand``
+            (reset here to ``task.q0``).
+        source: the target source (:mod:`compliant_hand.targets`); default the scripted
+            demonstrator stream for ``seed``. It is reset here and closed at the end.
+        seed: the trial seed: the default source's noise, the hooks (hook k is reset with
+            ``seed * 1000 + k``), written into the metadata.
         hooks: faults or disturbances applied to the target, the sensed state and the
-            torque, in order (see :class:`EpisodeHook`); each hook is reset with ``seed``.
-        target_source: callable ``t -> q_des`` replacing the scripted TeachNet-like stream
-            (e.g. the TeachNet image pipeline); it must have ``reset()`` if stateful.
+            torque, in order (:class:`~compliant_hand.hooks.EpisodeHook`).
+        observers: told of the start, of every logged sample and of the end
+            (:class:`~compliant_hand.hooks.EpisodeObserver`, e.g. the meshcat viewer).
+        pacer: paces the loop to a clock: ``pacer.wait()`` is called once per logged sample
+            and ``pacer.stats()`` written into ``meta["realtime"]``
+            (:class:`~compliant_hand.pacing.RateLimiter`); None runs as fast as possible.
+        duration: simulated time [s] (default the scenario's).
+        log_every: control steps between logged samples (> 0).
+        stop_on_interrupt: on Ctrl-C (KeyboardInterrupt) stop after the current step and
+            return what was recorded (``meta["interrupted"]`` is True); otherwise re-raise.
+        on_step: called as ``on_step(k, t)`` after every control step (tests, progress).
+
+    Returns:
+        The :class:`~compliant_hand.results.EpisodeLog`: arrays, metadata and metrics
+        (tracking, contact forces, the task's own metrics, torque safety counts).
     """
+    if isinstance(source, (int, np.integer)):
+        raise InvalidParameterError("run_episode(task, controller, source, *, seed=...): seed is keyword-only")
+    if not (isinstance(log_every, (int, np.integer)) and log_every > 0):
+        raise InvalidParameterError(f"log_every must be a positive integer, got {log_every!r}")
     spec, sim, hand = task.spec, task.sim, task.hand
+    duration = spec.duration if duration is None else float(duration)
+    if not duration >= 0:
+        raise InvalidParameterError(f"duration must be >= 0 [s], got {duration!r}")
     task.reset()
     controller.reset(task.q0)
-    targets = task.teleop_targets(seed) if target_source is None else target_source
-    if hasattr(targets, "reset") and target_source is not None:
-        targets.reset()
+    if source is None:
+        source = ScriptedSource(task, seed)
+    source.reset()
     for k, hook in enumerate(hooks):
         hook.reset(seed * 1000 + k)
     dt = sim.timestep
-    n_steps = int(round(spec.duration / dt))
+    n_steps = int(round(duration / dt))
     effort = hand.effort_limit
     recorder = EpisodeRecorder(task)
     peak_tau = 0.0
     nonfinite = out_of_limit = saturated_steps = 0
+    for obs in observers:
+        obs.start(task)
+    if pacer is not None:
+        pacer.restart()
 
+    q_des = task.q0.copy()
     state = sim.state()
-    for k in range(n_steps):
-        t = k * dt
-        task.apply_events(t)
-        q_des = targets(t)
-        q_meas, v_meas = state.q, state.v
-        for hook in hooks:
-            q_des = hook.target(t, q_des)
-            q_meas, v_meas = hook.sense(t, q_meas, v_meas)
-        out = controller.compute(q_meas, v_meas, q_des, dt)
-        tau = out.tau
-        if not np.isfinite(tau).all():
-            nonfinite += 1
-        if (np.abs(tau) > effort + 1e-12).any():
-            out_of_limit += 1
-        saturated_steps += int(out.saturated.any())
-        peak_tau = max(peak_tau, float(np.max(np.abs(tau))))
-        for hook in hooks:
-            tau = hook.actuate(t, tau)
-        next_state = sim.step(tau)
-        contacts = task.hand_object_contacts()
-        recorder.add_contacts(contacts)
-        if k % log_every == 0:
-            recorder.sample(t, state.q, state.v, out._replace(tau=tau), contacts)
-        state = next_state
+    interrupted = False
+    steps = 0
+    try:
+        for k in range(n_steps):
+            t = k * dt
+            task.apply_events(t)
+            target = source(t)
+            if target is None:  # no usable frame: hold the last target, not fresh
+                fresh: bool | None = False
+            else:
+                q_des, fresh = target, None
+            q_cmd, q_meas, v_meas = q_des, state.q, state.v
+            for hook in hooks:
+                q_cmd = hook.target(t, q_cmd)
+                q_meas, v_meas = hook.sense(t, q_meas, v_meas)
+            out = controller.compute(q_meas, v_meas, q_cmd, dt, fresh=fresh)
+            tau = out.tau
+            if not np.isfinite(tau).all():
+                nonfinite += 1
+            if (np.abs(tau) > effort + 1e-12).any():
+                out_of_limit += 1
+            saturated_steps += int(out.saturated.any())
+            peak_tau = max(peak_tau, float(np.max(np.abs(tau))))
+            for hook in hooks:
+                tau = hook.actuate(t, tau)
+            next_state = sim.step(tau)
+            steps = k + 1
+            contacts = task.hand_object_contacts()
+            recorder.add_contacts(contacts)
+            if k % log_every == 0:
+                sent = out._replace(tau=tau)
+                recorder.sample(t, state.q, state.v, sent, contacts)
+                for obs in observers:
+                    obs.sample(t, task, sent, contacts)
+            state = next_state
+            if on_step is not None:
+                on_step(k, t)
+            if pacer is not None and steps % log_every == 0:
+                pacer.wait()
+    except KeyboardInterrupt:
+        if not stop_on_interrupt:
+            raise
+        interrupted = True
+    finally:
+        if hasattr(source, "close"):
+            source.close()
 
     arrays = recorder.arrays()
-    source = getattr(target_source, "name", "scripted") if target_source is not None else "scripted"
     meta = recorder.meta(controller, seed, source, hooks, log_every)
-    counters = meta["counters"]
-    m = recorder.metrics(arrays, meta)
-    m.update(
-        {
-            "peak_tau": peak_tau,
-            "nonfinite_torques": float(nonfinite),
-            "out_of_limit_torques": float(out_of_limit),
-            "saturated_steps": float(saturated_steps),
-        }
-    )
-    for name in ("nonfinite", "clipped", "rate_limited", "stale_events", "saturated"):
-        if name in counters:  # the safety layer's counters (target filter, saturation)
-            m[f"count_{name}"] = float(counters[name])
-    return EpisodeLog(arrays, meta, m)
-
-
-def task_metrics(success: dict, arrays: dict[str, np.ndarray], release_t: float | None, meta: dict) -> dict:
-    """The scenario-specific metrics and the ``success`` flag (1.0 or 0.0)."""
-    kind = success["kind"]
-    t = arrays["t"]
-    out: dict[str, float] = {}
-    if kind == "hold":
-        pos = arrays["objects"][:, 0, :3]
-        held = metrics.hold_time(t, pos, release_t if release_t is not None else 0.0, success["max_slip"])
-        # holding also needs contact with the hand at the end (not resting on something else)
-        touching = arrays["contact_t"].size and arrays["contact_t"].max() >= t[-1] - 0.05
-        out["hold_time"] = held
-        out["success"] = float(held >= success["min_hold_time"] and bool(touching))
-    elif kind in ("door", "cap"):
-        angle = arrays["task_joint"]
-        name = "door_angle" if kind == "door" else "cap_angle"
-        out[f"{name}_max"] = float(np.max(np.abs(angle)))
-        out[f"{name}_final"] = float(angle[-1])
-        out["success"] = float(out[f"{name}_max"] >= success["min_angle"])
-    elif kind == "touch":
-        sel = arrays["contact_t"] >= success["settle_time"]
-        pts, bodies = arrays["contact_pos_obj"][sel], arrays["contact_body"][sel]
-        ct = arrays["contact_t"][sel]
-        out["contact_dispersion"] = metrics.contact_dispersion(pts, bodies)
-        out["slip_events"] = float(
-            metrics.slip_events(ct, pts, bodies, success["slip_threshold"], success["slip_window"])
+    meta["steps"] = steps
+    meta["interrupted"] = interrupted
+    meta["realtime"] = pacer.stats() if pacer is not None else None
+    m: dict[str, float] = {}
+    if len(arrays["t"]):
+        m = recorder.metrics(arrays, meta)
+        counters = meta["counters"]
+        m.update(
+            {
+                "peak_tau": peak_tau,
+                "nonfinite_torques": float(nonfinite),
+                "out_of_limit_torques": float(out_of_limit),
+                "saturated_steps": float(saturated_steps),
+            }
         )
-        names = meta["body_names"]
-        n_samples = max(1, int(np.sum(t >= success["settle_time"])))
-        fractions = []
-        for finger in success["fingers"]:
-            body = f"rh_{finger.lower()}distal"
-            hit = {tc for tc, b in zip(ct, bodies, strict=True) if names[int(b)] == body}
-            fractions.append(len(hit) / n_samples)
-            out[f"contact_fraction_{finger}"] = fractions[-1]
-        out["min_contact_fraction"] = float(min(fractions)) if fractions else 0.0
-        out["success"] = float(out["min_contact_fraction"] >= success["min_contact_fraction"])
-    return out
+        for name in ("nonfinite", "clipped", "rate_limited", "stale_events", "saturated"):
+            if name in counters:  # the safety layer's counters (target filter, saturation)
+                m[f"count_{name}"] = float(counters[name])
+    log = EpisodeLog(arrays, meta, m)
+    for obs in observers:
+        obs.end(log)
+    return log

@@ -279,7 +279,7 @@ def test_registry_covers_the_issue():
 
 
 def test_short_campaign_writes_both_files_and_is_clean(tmp_path):
-    from compliant_hand.faults_cli import run_campaign, run_path
+    from compliant_hand.campaigns.faults import run_campaign, run_path
 
     faults = ["none", "nan_frames", "jumps_1rad", "inertia_pm30"]
     summary = run_campaign(["touch_mouse"], ["adaptive"], faults, 1, tmp_path, workers=1, progress=False)

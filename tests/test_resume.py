@@ -88,7 +88,7 @@ def test_compare_resumes_after_sigkill(tmp_path):
     done = sorted(out.glob("episodes/touch_mouse/fixed/seed_*.npz"))
     assert 1 <= len(done) < trials, "the kill came after the run had finished; nothing was tested"
     assert not (out / "summary.json").exists()
-    from compliant_hand.rollout import EpisodeLog
+    from compliant_hand.results import EpisodeLog
 
     for path in done:  # whatever is there is complete
         assert np.isfinite(EpisodeLog.load(path).metrics["tracking_rms"])

@@ -49,7 +49,7 @@ def test_python_tags_are_rejected_and_never_run(tmp_path, tag):
 
 
 def test_controller_config_python_tag_is_rejected(tmp_path):
-    from compliant_hand.experiment import controller_config
+    from compliant_hand.controllers.registry import controller_config
 
     marker = tmp_path / "pwned"
     (tmp_path / "adaptive.yaml").write_text(f"preset: !!python/object/apply:os.system ['touch {marker}']\n")

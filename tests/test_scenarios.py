@@ -12,7 +12,8 @@ import yaml
 
 from compliant_hand import assets
 from compliant_hand.controllers.registry import make_controller
-from compliant_hand.rollout import EpisodeLog, run_episode
+from compliant_hand.results import EpisodeLog
+from compliant_hand.rollout import run_episode
 from compliant_hand.scenarios import ALL_TASKS, ScenarioError, load_scenario, load_scenario_file
 from compliant_hand.scenarios.task import Task
 

@@ -1,18 +1,14 @@
-"""The ``teachnet`` target source of the task scenarios (demonstrator -> human hand -> TeachNet)."""
+"""The rendered ``teachnet`` target source (demonstrator -> human hand -> depth -> TeachNet)."""
 
 import numpy as np
 import pytest
 
 pytest.importorskip("torch")
 
-from compliant_hand.exceptions import InvalidParameterError  # noqa: E402
 from compliant_hand.scenarios import make_task  # noqa: E402
-from compliant_hand.scenarios.teachnet_source import (  # noqa: E402
-    TeachNetScenarioSource,
-    _calibrate,
-    human_pose_from_shadow,
-    make_source,
-)
+from compliant_hand.targets import make_source  # noqa: E402
+from compliant_hand.targets.keypoints import _calibrate, human_pose_from_shadow  # noqa: E402
+from compliant_hand.targets.teachnet import RenderedTeachNetSource  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +45,7 @@ def test_human_pose_roundtrip_through_retargeting(task):
 
 def test_source_holds_frames_at_camera_rate_and_the_wrist(task):
     src = make_source("teachnet", task, seed=0)
-    assert isinstance(src, TeachNetScenarioSource)
+    assert isinstance(src, RenderedTeachNetSource)
     src.reset()
     a, b = src(0.0), src(0.02)
     c = src(1.0 / 30.0 + 1e-6)
@@ -60,7 +56,8 @@ def test_source_holds_frames_at_camera_rate_and_the_wrist(task):
     np.testing.assert_array_equal(c[wrist], task.q0[wrist])
 
 
-def test_unknown_source_names_the_valid_ones(task):
-    assert make_source("scripted", task, 0) is None
-    with pytest.raises(InvalidParameterError, match="scripted, teachnet"):
-        make_source("camera", task, 0)
+def test_a_frame_without_a_hand_is_a_missing_frame(task, monkeypatch):
+    src = make_source("teachnet", task, seed=0)
+    src.reset()
+    monkeypatch.setattr(src.source, "_infer", lambda image: None)  # no hand in the image
+    assert src(0.0) is None  # never a NaN target

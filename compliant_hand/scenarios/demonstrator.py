@@ -1,4 +1,4 @@
-"""The scripted demonstrator: key poses → smooth joint reference → TeachNet-like targets.
+"""The scripted demonstrator: key poses → a smooth joint reference q_ref(t).
 
 Key poses give joint values directly, or fingertip positions that are turned into joint
 values by damped least-squares IK on the Pinocchio model (only the joints of the finger
@@ -8,9 +8,9 @@ teleoperator grasps, and the controllers have to cope.
 Between key poses the reference follows a minimum-jerk profile
 ``q(τ) = q_k + (q_{k+1} − q_k)(10τ³ − 15τ⁴ + 6τ⁵)``.
 
-:class:`TeleopTargets` then stands in for TeachNet's inaccuracy: a per-joint constant
-bias (drawn once per episode), per-frame noise, sample-and-hold at the camera rate, and
-a latency.
+:class:`~compliant_hand.targets.scripted.ScriptedSource` then stands in for TeachNet's
+inaccuracy (bias, per-frame noise, camera rate, latency) when the reference drives a
+controller.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from compliant_hand.exceptions import UnknownNameError
 from compliant_hand.hand_model import HandModel
-from compliant_hand.scenarios.scenario import Keyframe, ScenarioError, ScenarioSpec, Teleop
+from compliant_hand.scenarios.scenario import Keyframe, ScenarioError, ScenarioSpec
 
 
 def finger_joints(hand: HandModel, finger: str) -> list[int]:
@@ -151,39 +151,3 @@ class Reference:
     def __call__(self, t: float) -> np.ndarray:
         """Reference at time ``t`` [s] (nv,) [rad]."""
         return minimum_jerk(self.times, self.poses, t)
-
-
-class TeleopTargets:
-    """TeachNet-like targets: bias + noise, sampled at the camera rate, delayed.
-
-    The target at time t is ``q_ref(t_f − latency) + bias + n_f`` where ``t_f`` is the
-    time of the latest camera frame (frames at ``k / rate_hz``) and ``n_f`` the noise drawn
-    for that frame. Joints listed in ``frozen`` (the fingers the task does not use, and
-    the wrist) get no bias or noise.
-
-    Args:
-        reference: the clean reference.
-        teleop: perturbation parameters.
-        seed: random seed (bias and noise).
-        nv: number of joints.
-        perturbed: boolean mask (nv,) of the joints that are perturbed.
-    """
-
-    def __init__(self, reference: Reference, teleop: Teleop, seed: int, nv: int, perturbed: np.ndarray):
-        self.reference, self.teleop = reference, teleop
-        rng = np.random.default_rng(seed)
-        self.mask = np.asarray(perturbed, dtype=bool)
-        self.bias = rng.normal(0.0, teleop.bias_std, nv) * self.mask
-        self._rng = rng
-        self._frame = -1
-        self._current = np.zeros(nv)
-
-    def __call__(self, t: float) -> np.ndarray:
-        """Target at time ``t`` [s] (nv,) [rad]: the latest camera frame's perturbed reference."""
-        frame = int(np.floor(t * self.teleop.rate_hz + 1e-9))
-        if frame != self._frame:
-            t_frame = frame / self.teleop.rate_hz
-            noise = self._rng.normal(0.0, self.teleop.noise_std, self.bias.size) * self.mask
-            self._current = self.reference(max(0.0, t_frame - self.teleop.latency)) + self.bias + noise
-            self._frame = frame
-        return self._current.copy()

@@ -9,7 +9,6 @@ from compliant_hand.exceptions import UnknownNameError
 from compliant_hand.hand_model import HandModel
 from compliant_hand.scenarios.demonstrator import (
     Reference,
-    TeleopTargets,
     finger_joints,
     finger_of_tip,
     resolve_keyframes,
@@ -115,10 +114,6 @@ class Task:
             if jid >= 0:
                 out[finger_of_tip(tip)] = int(model.jnt_bodyid[jid])
         return out
-
-    def teleop_targets(self, seed: int) -> TeleopTargets:
-        """The TeachNet-like target stream of one episode."""
-        return TeleopTargets(self.reference, self.spec.teleop, seed, self.hand.nv, self.perturbed_joints)
 
     def reset(self) -> None:
         """Restore the initial scene (objects, supports) and the hand at ``q0`` at rest."""

@@ -1,4 +1,4 @@
-"""``compliant-hand faults``: the fault-injection campaign (fault × controller × task × trials).
+"""The fault-injection campaign (fault × controller × task × trials), ``compliant-hand faults``.
 
 Every run is written atomically to ``DIR/runs/FAULT/TASK/CONTROLLER/seed_S.json`` (its
 metrics, the fault's parameters, the controller's parameters summary and the gain check);
@@ -12,7 +12,6 @@ Example::
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import json
 import math
@@ -22,16 +21,15 @@ from typing import Any
 
 import numpy as np
 
+from compliant_hand.campaigns.grid import cached_task, execute, split_done
+from compliant_hand.controllers.registry import controller_config, from_config
 from compliant_hand.exceptions import CompliantHandError, InvalidParameterError
-from compliant_hand.parallel import run_jobs
+from compliant_hand.io import atomic_write_json, atomic_write_text
+from compliant_hand.results import run_key
+from compliant_hand.rollout import run_episode
+from compliant_hand.scenarios import load_scenario
+from compliant_hand.scenarios.success import SUCCESS_KINDS
 
-_TASK_CACHE: dict[str, Any] = {}
-TASK_METRIC = {
-    "hold": "hold_time",
-    "door": "door_angle_max",
-    "cap": "cap_angle_max",
-    "touch": "contact_dispersion",
-}
 GAIN_TOLERANCE = 1e-9  # relative slack on the stiffness bound (rounding in θᵀg)
 
 
@@ -62,25 +60,17 @@ def _gain_check(ctrl, log) -> dict[str, Any]:
 
 
 def fault_run_key(fault_name: str, task_name: str, controller: str) -> str:
-    """What a run file must have been made with to be reused on resume (see experiment.run_key)."""
-    from compliant_hand.experiment import run_key
-
+    """What a run file must have been made with to be reused on resume (see results.run_key)."""
     return f"{fault_name}|{run_key(task_name, controller, 'none', 'scripted')}"
 
 
 def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=None) -> dict[str, Any]:
     """Run one episode of ``task_name`` with ``controller`` under fault ``fault_name``; return its record."""
-    from compliant_hand.controllers.registry import from_config
-    from compliant_hand.experiment import controller_config
     from compliant_hand.faults import get_fault, unmodelled_friction
-    from compliant_hand.rollout import run_episode
-    from compliant_hand.scenarios import make_task
 
     fault = get_fault(fault_name)
     if task is None:
-        if task_name not in _TASK_CACHE:  # one compiled scene per worker process
-            _TASK_CACHE[task_name] = make_task(task_name)
-        task = _TASK_CACHE[task_name]
+        task = cached_task(task_name)
     hooks = fault.hooks(task)
     hand = task.hand if fault.controller_hand is None else fault.controller_hand(task, seed)
     ctrl = from_config(controller, hand, controller_config(controller))
@@ -96,12 +86,13 @@ def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=No
         "hooks": [h.params() for h in hooks],
         "controller_model": hand.name,
         "plant_frictionloss": None if friction is None else [float(x) for x in friction],
-        "task_metric": TASK_METRIC[task.spec.success["kind"]],
+        "task_kind": task.spec.success["kind"],
+        "task_metric": SUCCESS_KINDS[task.spec.success["kind"]].headline,
     }
     ctx = unmodelled_friction(task.sim, friction) if friction is not None else contextlib.nullcontext()
     try:
         with ctx:
-            log = run_episode(task, ctrl, seed, hooks=hooks)
+            log = run_episode(task, ctrl, seed=seed, hooks=hooks)
     except CompliantHandError as exc:  # a clear refusal (e.g. diverged plant): recorded, counted
         record.update(error=f"{type(exc).__name__}: {exc}", metrics={"success": 0.0})
         return record
@@ -113,8 +104,6 @@ def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=No
 
 def _job(args: tuple[str, str, str, int, str]) -> str:
     fault, task, controller, seed, out = args
-    from compliant_hand.io import atomic_write_json
-
     record = run_one(fault, task, controller, seed)
     return str(atomic_write_json(run_path(Path(out), fault, task, controller, seed), record))
 
@@ -153,14 +142,13 @@ def run_campaign(
     progress: bool = True,
 ) -> dict:
     """Run (or resume) the campaign and write ``faults.json`` and ``faults.md``; return the summary."""
-    from compliant_hand.experiment import controller_config
     from compliant_hand.faults import get_fault
-    from compliant_hand.scenarios import ALL_TASKS
 
     out = Path(out)
+    if not (tasks and controllers and faults):
+        raise InvalidParameterError("the campaign needs at least one task, one controller and one fault")
     for t in tasks:
-        if t not in ALL_TASKS:
-            raise InvalidParameterError(f"unknown task {t!r}; tasks: {', '.join(ALL_TASKS)}")
+        load_scenario(t)  # UnknownNameError / ScenarioError naming the task
     for c in controllers:
         controller_config(c)
     for f in faults:
@@ -172,10 +160,9 @@ def run_campaign(
         (f, t, c, s) for f in faults for t in tasks for c in controllers for s in range(seed, seed + trials)
     ]
     keys = {(f, t, c): fault_run_key(f, t, c) for f in faults for t in tasks for c in controllers}
-    jobs = [r for r in all_runs if (_load(run_path(out, *r)) or {}).get("run_key") != keys[r[:3]]]
+    jobs, done = split_done(all_runs, lambda r: run_path(out, *r), lambda r: keys[r[:3]])
     payload = [(f, t, c, s, str(out)) for f, t, c, s in jobs]
-    desc = f"faults: {len(all_runs) - len(jobs)} done, running"
-    run_jobs(_job, payload, workers=workers, progress=progress, desc=desc, unit="run")
+    execute(_job, payload, workers=workers, progress=progress, what="fault runs", done=len(done))
     config = {
         "tasks": list(tasks),
         "controllers": list(controllers),
@@ -190,7 +177,6 @@ def summarise(out: Path, runs: Sequence[tuple[str, str, str, int]], config: dict
     """Aggregate the run files into ``faults.json`` / ``faults.md``."""
     from compliant_hand import __version__
     from compliant_hand.faults import FAULTS
-    from compliant_hand.io import atomic_write_json, atomic_write_text
 
     results: dict[str, dict] = {}
     for f, t, c, s in runs:
@@ -206,6 +192,7 @@ def summarise(out: Path, runs: Sequence[tuple[str, str, str, int]], config: dict
                 recs = e.pop("_r")
                 ok = [r for r in recs if "error" not in r]
                 name = recs[0]["task_metric"]
+                kind = recs[0].get("task_kind")
                 metric = [r["metrics"].get(name, math.nan) for r in ok]
                 bounded = [r.get("gains_bounded") for r in ok]
                 e.update(
@@ -214,6 +201,7 @@ def summarise(out: Path, runs: Sequence[tuple[str, str, str, int]], config: dict
                     error_messages=sorted({r["error"] for r in recs if "error" in r}),
                     success_rate=float(np.mean([r["metrics"].get("success", 0.0) for r in recs])),
                     task_metric=name,
+                    task_kind=kind,
                     task_metric_mean=float(np.mean(metric)) if metric else None,
                     tracking_rms=float(np.mean([r["metrics"]["tracking_rms"] for r in ok])) if ok else None,
                     peak_tau=float(max((r["metrics"]["peak_tau"] for r in ok), default=0.0)),
@@ -255,12 +243,10 @@ def summarise(out: Path, runs: Sequence[tuple[str, str, str, int]], config: dict
     return summary
 
 
-def _fmt_metric(name: str, value: float | None) -> str:
-    if value is None or not math.isfinite(value):
+def _fmt_metric(kind: str | None, value: float | None) -> str:
+    if value is None or not math.isfinite(value) or kind not in SUCCESS_KINDS:
         return "-"
-    if name == "contact_dispersion":
-        return f"{value * 1000:.2f} mm"
-    return f"{value:.2f} s" if name == "hold_time" else f"{value:.3f} rad"
+    return SUCCESS_KINDS[kind].format(value, ".3g")
 
 
 def markdown(summary: dict) -> str:
@@ -307,7 +293,7 @@ def markdown(summary: dict) -> str:
                 rms = "-" if e["tracking_rms"] is None else f"{e['tracking_rms']:.3f}"
                 lines.append(
                     f"| {f} | {c} | {t} | {e['trials']} | {e['success_rate']:.0%} | "
-                    f"{e['task_metric']} {_fmt_metric(e['task_metric'], e['task_metric_mean'])} | {rms} | "
+                    f"{e['task_metric']} {_fmt_metric(e.get('task_kind'), e['task_metric_mean'])} | {rms} | "
                     f"{e['peak_tau']:.2f} | {e['nonfinite_torques']} / {e['out_of_limit_torques']} | {gb} | "
                     f"{e['errors']} |"
                 )
@@ -315,52 +301,3 @@ def markdown(summary: dict) -> str:
     for n, d in summary["faults"].items():
         lines.append(f"- `{n}` ({d['kind']}): {d['description']}")
     return "\n".join(lines) + "\n"
-
-
-def _csv(value: str) -> list[str]:
-    return [v.strip() for v in value.split(",") if v.strip()]
-
-
-def _cmd_faults(args: argparse.Namespace) -> int:
-    from compliant_hand.faults import FAULTS
-    from compliant_hand.scenarios import ALL_TASKS
-
-    if args.list:
-        for name, f in FAULTS.items():
-            print(f"{name:<18} {f.kind:<10} {f.description}")
-        return 0
-    tasks = list(ALL_TASKS) if args.tasks == "all" else _csv(args.tasks)
-    faults = list(FAULTS) if args.faults in (None, "all") else _csv(args.faults)
-    summary = run_campaign(
-        tasks,
-        _csv(args.controllers),
-        faults,
-        args.trials,
-        args.out,
-        seed=args.seed,
-        workers=args.workers,
-        progress=not args.quiet,
-    )
-    out = Path(args.out)
-    print(f"report: {out / 'faults.md'}, {out / 'faults.json'}")
-    print(
-        f"non-finite/out-of-limit torques: {summary['nonfinite_or_out_of_limit_total']}; "
-        f"adaptive gains bounded: {summary['all_gains_bounded']}; "
-        f"runs with exceptions: {summary['errors_total']}"
-    )
-    return 0
-
-
-def register(sub) -> None:
-    """Add ``faults`` to the ``compliant-hand`` parser."""
-    p = sub.add_parser("faults", help="fault-injection campaign: fault x controller x task x trials")
-    p.add_argument("--tasks", default="all", help="comma list or 'all'")
-    p.add_argument("--controllers", default="adaptive,fixed,position")
-    p.add_argument("--faults", default=None, help="comma list of fault names (default: all; see --list)")
-    p.add_argument("--trials", type=int, default=2)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="out/faults", help="output folder (resumes if it holds finished runs)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--list", action="store_true", help="list the fault conditions and exit")
-    p.set_defaults(func=_cmd_faults)

@@ -1,25 +1,18 @@
-"""``compliant-hand tasks | run | compare | demo``."""
+"""``compliant-hand tasks | run | compare | demo | sweep``."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from compliant_hand.cli.common import add_workers, csv, tasks_arg
+
 DEMO_TRIALS = 2
+CONTROLLERS = ("adaptive", "fixed", "position")
 SOURCE_HELP = (
     "scripted: the TeachNet-like perturbed demonstrator; "
-    "teachnet: the demonstrator's hand rendered and read by TeachNet"
+    "teachnet: the demonstrator's hand rendered and read by TeachNet (vision extra)"
 )
-
-
-def _csv(value: str) -> list[str]:
-    return [v.strip() for v in value.split(",") if v.strip()]
-
-
-def _tasks_arg(value: str) -> list[str]:
-    from compliant_hand.scenarios import ALL_TASKS
-
-    return list(ALL_TASKS) if value == "all" else _csv(value)
 
 
 def _cmd_tasks(args: argparse.Namespace) -> int:
@@ -35,9 +28,17 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    from compliant_hand.experiment import compare
+def _check_source(source: str) -> None:
+    if source == "teachnet":
+        from compliant_hand.cli.common import require_extra
 
+        require_extra("vision", "--source teachnet")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from compliant_hand.campaigns.compare import compare
+
+    _check_source(args.source)
     summary = compare(
         [args.task],
         [args.controller],
@@ -61,8 +62,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from compliant_hand.experiment import compare
+    from compliant_hand.campaigns.compare import compare
 
+    _check_source(args.source)
     compare(
         args.tasks,
         args.controllers,
@@ -82,8 +84,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    args.tasks = _tasks_arg("all")
-    args.controllers = ["adaptive", "fixed", "position"]
+    args.tasks = tasks_arg("all")
+    args.controllers = list(CONTROLLERS)
     args.trials = args.trials or DEMO_TRIALS
     args.seed = 0
     args.coupling = "none"
@@ -91,17 +93,26 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return _cmd_compare(args)
 
 
-def _common(p: argparse.ArgumentParser, out: str) -> None:
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from compliant_hand.campaigns.sweep import sweep
+
+    result = sweep(args.tasks, args.trials, args.out, workers=args.workers)
+    print(result["table"])
+    print(f"report: {Path(args.out) / 'sweep.md'}, {Path(args.out) / 'sweep.json'}")
+    return 0
+
+
+def _out(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--out", default=out, help="output folder (resumes if it holds finished episodes)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    add_workers(p)
 
 
 def _trial_options(p: argparse.ArgumentParser, *, trials: int, out: str) -> None:
-    p.add_argument("--trials", type=int, default=trials)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--coupling", default="none", choices=["none", "j0"])
+    p.add_argument("--trials", type=int, default=trials, help="trials (seeds) per condition")
+    p.add_argument("--seed", type=int, default=0, help="first trial seed")
+    p.add_argument("--coupling", default="none", choices=["none", "j0"], help="plant actuation")
     p.add_argument("--source", default="scripted", choices=["scripted", "teachnet"], help=SOURCE_HELP)
-    _common(p, out)
+    _out(p, out)
 
 
 def register(sub) -> None:
@@ -110,18 +121,24 @@ def register(sub) -> None:
     p.set_defaults(func=_cmd_tasks)
 
     p = sub.add_parser("run", help="run trials of one task with one controller")
-    p.add_argument("task")
-    p.add_argument("--controller", default="adaptive", choices=["adaptive", "fixed", "position"])
+    p.add_argument("task", help="a registered task name or a scenario YAML file")
+    p.add_argument("--controller", default="adaptive", choices=CONTROLLERS)
     _trial_options(p, trials=1, out="out/run")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("compare", help="tasks x controllers x trials, with summary and figures")
-    p.add_argument("--tasks", type=_tasks_arg, default=_tasks_arg("all"), help="comma list or 'all'")
-    p.add_argument("--controllers", type=_csv, default=["adaptive", "fixed", "position"])
+    p.add_argument("--tasks", type=tasks_arg, default=tasks_arg("all"), help="comma list or 'all'")
+    p.add_argument("--controllers", type=csv, default=list(CONTROLLERS), help="comma list")
     _trial_options(p, trials=10, out="out/compare")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("demo", help="the README's main job: the full comparison with few trials")
     p.add_argument("--trials", type=int, default=None, help=f"trials per condition (default {DEMO_TRIALS})")
-    _common(p, "out/demo")
+    _out(p, "out/demo")
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("sweep", help="the gain sweep behind tasks/controllers/*.yaml")
+    p.add_argument("--tasks", type=tasks_arg, default=tasks_arg("all"), help="comma list or 'all'")
+    p.add_argument("--trials", type=int, default=1, help="seeds per grid point")
+    _out(p, "out/sweep")
+    p.set_defaults(func=_cmd_sweep)

@@ -1,4 +1,4 @@
-"""``TeachNetTargetSource``: the seed's Algorithm 1 as a target source (image-driven q_d).
+"""TeachNet as a target source: a human hand -> depth image -> TeachNet -> joint targets.
 
 Contract (what a scenario can rely on)
 --------------------------------------
@@ -28,27 +28,34 @@ Contract (what a scenario can rely on)
 * Counters: ``frames`` (camera frames processed), ``no_hand`` (frames that gave None),
   ``last_image`` (the last 100x100 network input or None), ``last_latency_s``.
 * J1/J2: predicted separately; a J0-coupled plant commands J1 + J2.
+
+:class:`RenderedTeachNetSource` drives it with a task's demonstrator (``--source
+teachnet`` of ``run`` and ``compare``); :class:`~compliant_hand.targets.camera.CameraTargetSource`
+drives :meth:`TeachNetTargetSource.target_from_depth` with a depth camera.
 """
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
+from compliant_hand.scenarios.demonstrator import minimum_jerk
 from compliant_hand.vision import TEACHNET_JOINTS
 
 if TYPE_CHECKING:
     from compliant_hand.vision.render import HumanRenderer
 
+_KEY_POSES: dict[tuple[str, int], np.ndarray] = {}
+
 
 class TeachNetTargetSource:
     """Human hand -> rendered depth at camera rate -> TeachNet -> q_d (see module doc)."""
 
-    name = "teachnet"
+    name = "teachnet-net"
 
     def __init__(
         self,
@@ -152,3 +159,62 @@ class TeachNetTargetSource:
             self.last_latency_s = time.perf_counter() - t0
             self._next_tick = int(np.floor(t * self.rate + 1e-9)) + 1
         return None if self._held is None else self._held.copy()
+
+    def params(self) -> dict[str, Any]:  # noqa: D102
+        return {"name": self.name, "checkpoint": self.checkpoint.name, "rate_hz": self.rate, "seed": self.seed}
+
+
+class RenderedTeachNetSource:
+    """The scenario's demonstrator, rendered as a human hand and read by TeachNet.
+
+    The demonstrator's key poses are turned into human hand poses once per scenario
+    (:func:`~compliant_hand.targets.keypoints.human_pose_from_shadow`); the human hand
+    moves between them with the Shadow reference's minimum-jerk profile, is rendered at
+    the camera rate and read by :class:`TeachNetTargetSource`. The wrist joints are held
+    at the task's initial pose (the seed fixes the wrist). A frame without a hand in
+    range is a missing frame (None).
+
+    Args:
+        task: the running :class:`~compliant_hand.scenarios.task.Task`.
+        checkpoint: TeachNet safetensors file (default: the shipped one).
+        seed: seeds the depth sensor noise.
+    """
+
+    name = "teachnet"
+
+    def __init__(self, task, checkpoint=None, *, seed: int = 0):
+        self.task = task
+        self.source = TeachNetTargetSource(checkpoint, task.hand, seed=seed)
+        self._held_joints = np.array(
+            [i for i, n in enumerate(task.hand.joint_names) if "WRJ" in n], dtype=int
+        )
+        key = (task.spec.name, task.spec.version)
+        if key not in _KEY_POSES:
+            from compliant_hand.targets.keypoints import human_pose_from_shadow
+            from compliant_hand.vision.retarget import Retargeter
+
+            retargeter = Retargeter(task.hand)
+            poses = [
+                human_pose_from_shadow(task.hand, q, refine=4, retargeter=retargeter)
+                for q in task.reference.poses
+            ]
+            _KEY_POSES[key] = np.array(poses)
+        self.human_poses = _KEY_POSES[key]  # (K, 20), at task.reference.times
+
+    def reset(self) -> None:
+        """Start an episode (forget the held camera frame)."""
+        self.source.reset()
+
+    def __call__(self, t: float) -> np.ndarray | None:
+        """Target at time ``t`` [s]: TeachNet's prediction of the latest frame, None if no hand."""
+        pose = minimum_jerk(self.task.reference.times, self.human_poses, t)
+        q = self.source.target(pose, t)
+        if q is None:
+            return None
+        q = np.asarray(q, dtype=float)
+        q[self._held_joints] = self.task.q0[self._held_joints]  # the seed holds the wrist
+        return q
+
+    def params(self) -> dict:
+        """JSON-serialisable description for result files."""
+        return {"name": self.name, "rate_hz": float(self.source.rate)}

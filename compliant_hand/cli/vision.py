@@ -6,7 +6,15 @@ import argparse
 import time
 from pathlib import Path
 
-import torch  # noqa: F401  (a missing extra hides these commands)
+from compliant_hand.cli.common import require_extra
+
+
+def _needs_vision(func):
+    def run(args: argparse.Namespace) -> int:
+        require_extra("vision", f"teachnet {args.teachnet_command}")
+        return func(args)
+
+    return run
 
 
 def _dataset(args: argparse.Namespace) -> int:
@@ -80,7 +88,7 @@ def register(subparsers) -> None:
     d.add_argument("--workers", type=int, default=1)
     d.add_argument("--per-subject", type=int, default=200, help="frames per subject (= per shard)")
     d.add_argument("--seed", type=int, default=0)
-    d.set_defaults(func=_dataset)
+    d.set_defaults(func=_needs_vision(_dataset))
     t = sub.add_parser("train", help="train TeachNet or the human-only baseline (resumable)")
     t.add_argument("--data", required=True)
     t.add_argument("--out", required=True)
@@ -89,11 +97,11 @@ def register(subparsers) -> None:
     t.add_argument("--model", choices=("two_branch", "human_only"), default="two_branch")
     t.add_argument("--threads", type=int, default=2)
     t.add_argument("--max-train", type=int, default=None)
-    t.set_defaults(func=_train)
+    t.set_defaults(func=_needs_vision(_train))
     e = sub.add_parser("eval", help="per-joint MAE and acc@0.1..0.4 on held-out subjects")
     e.add_argument("--data", required=True, help="dataset folder or a test-set .npz")
     e.add_argument("--checkpoint", required=True)
     e.add_argument("--baseline", default=None)
     e.add_argument("--split", default="test")
     e.add_argument("--json", default=None)
-    e.set_defaults(func=_eval)
+    e.set_defaults(func=_needs_vision(_eval))

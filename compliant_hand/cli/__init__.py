@@ -1,0 +1,60 @@
+"""``compliant-hand`` command line.
+
+Each command module (``tasks``, ``faults``, ``vision``, ``viz``) is plain argparse and
+adds its subcommands with ``register(subparsers)``; heavy or optional dependencies are
+imported only when a command runs, so every command is always listed, and one whose
+extra is missing says which ``pip install 'compliant_hand[...]'`` it needs. A command
+module that fails to import is an error, never a silently hidden command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from compliant_hand.exceptions import CompliantHandError
+
+#: The command modules, in help order.
+COMMAND_MODULES: tuple[str, ...] = (
+    "compliant_hand.cli.tasks",
+    "compliant_hand.cli.faults",
+    "compliant_hand.cli.vision",
+    "compliant_hand.cli.viz",
+)
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from compliant_hand.cli.common import load_hand
+
+    print(load_hand(args.hand).describe())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    from compliant_hand import __version__
+
+    parser = argparse.ArgumentParser(prog="compliant-hand", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"compliant_hand {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("info", help="print the loaded hand: DoF, joint names and limits")
+    p.add_argument("--hand", default="shadow", help="shadow (default) or allegro")
+    p.set_defaults(func=_cmd_info)
+    for module_name in COMMAND_MODULES:
+        importlib.import_module(module_name).register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``compliant-hand``."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CompliantHandError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,82 @@
+"""The scripted source: the scenario's demonstrator seen through a TeachNet-like stream.
+
+The clean reference q_ref(t) (the demonstrator's key poses joined by minimum-jerk
+segments, :class:`~compliant_hand.scenarios.demonstrator.Reference`) is perturbed the way
+an image-driven teleoperation stream is: a constant bias per joint, fresh noise per
+camera frame, sampled at the camera rate and delayed by the pipeline latency (the
+scenario's ``teleop:`` block).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from compliant_hand.scenarios.demonstrator import Reference
+from compliant_hand.scenarios.scenario import Teleop
+
+
+class TeleopTargets:
+    """TeachNet-like targets: bias + noise, sampled at the camera rate, delayed.
+
+    The target at time t is ``q_ref(t_f − latency) + bias + n_f`` where ``t_f`` is the
+    time of the latest camera frame (frames at ``k / rate_hz``) and ``n_f`` the noise drawn
+    for that frame. Joints not in ``perturbed`` (the fingers the task does not use, and
+    the wrist) get no bias or noise.
+
+    Args:
+        reference: the clean reference.
+        teleop: perturbation parameters (bias_std, noise_std [rad], rate_hz [Hz], latency [s]).
+        seed: random seed (bias and noise).
+        nv: number of joints.
+        perturbed: boolean mask (nv,) of the joints that are perturbed.
+    """
+
+    def __init__(self, reference: Reference, teleop: Teleop, seed: int, nv: int, perturbed: np.ndarray):
+        self.reference, self.teleop = reference, teleop
+        rng = np.random.default_rng(seed)
+        self.mask = np.asarray(perturbed, dtype=bool)
+        self.bias = rng.normal(0.0, teleop.bias_std, nv) * self.mask
+        self._rng = rng
+        self._frame = -1
+        self._current = np.zeros(nv)
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Target at time ``t`` [s] (nv,) [rad]: the latest camera frame's perturbed reference."""
+        frame = int(np.floor(t * self.teleop.rate_hz + 1e-9))
+        if frame != self._frame:
+            t_frame = frame / self.teleop.rate_hz
+            noise = self._rng.normal(0.0, self.teleop.noise_std, self.bias.size) * self.mask
+            self._current = self.reference(max(0.0, t_frame - self.teleop.latency)) + self.bias + noise
+            self._frame = frame
+        return self._current.copy()
+
+
+class ScriptedSource:
+    """The task's TeachNet-like demonstrator stream for one trial seed.
+
+    Args:
+        task: the :class:`~compliant_hand.scenarios.task.Task` (its reference, teleop
+            parameters and perturbed joints).
+        seed: the trial seed (draws the bias and the noise stream); :meth:`reset`
+            restarts the same stream.
+    """
+
+    name = "scripted"
+
+    def __init__(self, task, seed: int = 0):
+        self.task, self.seed = task, int(seed)
+        self.reset()
+
+    def reset(self) -> None:  # noqa: D102
+        task = self.task
+        self._targets = TeleopTargets(
+            task.reference, task.spec.teleop, self.seed, task.hand.nv, task.perturbed_joints
+        )
+
+    def __call__(self, t: float) -> np.ndarray:  # noqa: D102
+        return self._targets(t)
+
+    def params(self) -> dict[str, Any]:  # noqa: D102
+        return {"name": self.name, "seed": self.seed, **self.task.spec.teleop.as_dict()}
