@@ -9,6 +9,9 @@ reads (the last three are computed on first use and cached until the next update
 Joint order is Pinocchio's order (the URDF's depth-first order); every other module
 (controllers, MuJoCo plant, TeachNet) maps to it by joint name.
 
+The module is one idea, a little over the project's 450-line guide: the state object, its
+loaders (URDF, MJCF, Pinocchio, the two shipped hands) and the input checks they share.
+
 Example:
     >>> hand = HandModel.shadow_hand()
     >>> hand.update(hand.neutral(), np.zeros(hand.nv))
