@@ -11,10 +11,11 @@ pytest.importorskip("meshcat")
 pytest.importorskip("matplotlib")
 
 from compliant_hand.controllers.registry import make_controller  # noqa: E402
-from compliant_hand.rollout import EpisodeLog, run_episode  # noqa: E402
+from compliant_hand.results import EpisodeLog  # noqa: E402
+from compliant_hand.rollout import run_episode  # noqa: E402
 from compliant_hand.scenarios import make_task  # noqa: E402
+from compliant_hand.viz import colors as C  # noqa: E402
 from compliant_hand.viz import replay as R  # noqa: E402
-from compliant_hand.viz import viewer as V  # noqa: E402
 from compliant_hand.viz.gains_plot import write_gains_plot  # noqa: E402
 
 HTML_LIMIT_1S = 2_000_000  # bytes: a 1 s episode (meshcat's JS alone is ~0.85 MB)
@@ -28,12 +29,12 @@ def task():
 @pytest.fixture(scope="module")
 def episode(task):
     task.spec = dataclasses.replace(task.spec, duration=1.0)
-    return run_episode(task, make_controller("adaptive", task.hand), 0)
+    return run_episode(task, make_controller("adaptive", task.hand), seed=0)
 
 
 def test_animation_colours_are_the_logged_stiffness(task, episode):
     rep = R.build_replay(episode, task)
-    scale = V.gain_scale("stiffness")
+    scale = C.gain_scale("stiffness")
     assert len(rep.times) == 25 and rep.times[-1] == pytest.approx(0.96)
     lay = rep.viewer.layout
     e = next(e for e in lay.entries if e.body == "rh_ffdistal")

@@ -1,8 +1,18 @@
-"""The seed's figures, rebuilt from episode logs (matplotlib, written as PNG)."""
+"""The seed's figures, rebuilt from episode logs (matplotlib, written as PNG).
+
+Which figures a task gets follows its success kind (``log.meta["task"]["success"]["kind"]``,
+see :mod:`compliant_hand.scenarios.success`), not its name: :data:`FIGURES` lists them per
+kind (touch: contact points and forces; door: door angle; cap: contact points and gain
+lines; hold: none). The seed's task of each kind (:data:`SEED_TASKS`) keeps the seed's file
+name (``mouseContact.png``, ...); any other task of that kind gets ``{task}_{figure}.png``.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import matplotlib
@@ -11,14 +21,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from compliant_hand.rollout import EpisodeLog  # noqa: E402
+from compliant_hand.results import EpisodeLog, episode_path  # noqa: E402
 
+#: Line colour of each controller.
 COLOURS = {"adaptive": "tab:green", "fixed": "tab:orange", "position": "tab:red"}
 
 
 def _logs(out: Path, episodes, task: str, source: str = "scripted") -> dict[str, list[EpisodeLog]]:
-    from compliant_hand.experiment import episode_path
-
     per: dict[str, list[EpisodeLog]] = {}
     for t, c, s in episodes:
         if t == task:
@@ -128,25 +137,90 @@ def cap_lines_figure(per: dict[str, list[EpisodeLog]], path: Path) -> None:
     plt.close(fig)
 
 
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure drawn for every task of a success kind.
+
+    Attributes:
+        name: short name; the file is ``{task}_{name}.png`` (``seed_file`` for the kind's
+            seed task, :data:`SEED_TASKS`).
+        draw: ``draw(per_controller_logs, path)`` writes the PNG.
+        seed_file: the seed's file name of this figure.
+    """
+
+    name: str
+    draw: Callable[[dict[str, list[EpisodeLog]], Path], None] = field(repr=False)
+    seed_file: str
+
+
+#: The figures of each success kind (a kind missing here, like ``hold``, has none).
+FIGURES: dict[str, tuple[FigureSpec, ...]] = {
+    "touch": (
+        FigureSpec("contacts", contact_figure, "mouseContact.png"),
+        FigureSpec("force", force_figure, "mouseForce.png"),
+    ),
+    "door": (FigureSpec("door", door_figure, "doorRes.png"),),
+    "cap": (
+        FigureSpec("contacts", partial(contact_figure, planes=("xz",)), "capContacts.png"),
+        FigureSpec("lines", cap_lines_figure, "capLines.png"),
+    ),
+}
+
+#: The seed's task of each kind: its figures keep the seed's file names.
+SEED_TASKS = {"touch": "touch_mouse", "door": "open_door", "cap": "turn_cap"}
+
+
+def success_kind(out: Path, episodes, task: str, source: str = "scripted") -> str | None:
+    """The success kind of ``task``: from its first episode's metadata, else from its scenario.
+
+    Only the episode file's JSON header is read. None when neither says (a log without
+    the kind, of a task that is no longer registered).
+    """
+    for t, controller, seed in episodes:
+        if t != task:
+            continue
+        try:
+            with np.load(episode_path(out, t, controller, seed, source), allow_pickle=False) as archive:
+                header = json.loads(str(archive["header"]))
+            kind = header["meta"]["task"]["success"]["kind"]
+        except (OSError, ValueError, KeyError, TypeError):
+            break
+        return str(kind)
+    from compliant_hand.exceptions import CompliantHandError
+    from compliant_hand.scenarios import load_scenario
+
+    try:
+        return str(load_scenario(task).success["kind"])
+    except (CompliantHandError, OSError, KeyError):
+        return None
+
+
+def figure_path(fig_dir: Path, task: str, kind: str, figure: FigureSpec) -> Path:
+    """Where ``figure`` of ``task`` goes: the seed's name for the seed task, else ``{task}_{name}.png``."""
+    name = figure.seed_file if SEED_TASKS.get(kind) == task else f"{task}_{figure.name}.png"
+    return fig_dir / name
+
+
 def write_figures(
     out: Path, episodes: Sequence[tuple[str, str, int]], source: str = "scripted"
 ) -> list[Path]:
-    """Write every figure whose task is part of ``episodes``; return the paths."""
+    """Write the figures of every task in ``episodes`` (by its success kind); return the paths.
+
+    ``episodes`` are ``(task, controller, seed)`` whose logs are at
+    :func:`~compliant_hand.results.episode_path` under ``out``; the figures go to
+    ``out/figures`` (``out/figures_SOURCE`` for another target source).
+    """
     written = []
     fig_dir = out / ("figures" if source == "scripted" else f"figures_{source}")
     fig_dir.mkdir(parents=True, exist_ok=True)
-    tasks = {t for t, _, _ in episodes}
-    if "touch_mouse" in tasks:
-        per = _logs(out, episodes, "touch_mouse", source)
-        contact_figure(per, fig_dir / "mouseContact.png")
-        force_figure(per, fig_dir / "mouseForce.png")
-        written += [fig_dir / "mouseContact.png", fig_dir / "mouseForce.png"]
-    if "open_door" in tasks:
-        door_figure(_logs(out, episodes, "open_door", source), fig_dir / "doorRes.png")
-        written.append(fig_dir / "doorRes.png")
-    if "turn_cap" in tasks:
-        per = _logs(out, episodes, "turn_cap", source)
-        contact_figure(per, fig_dir / "capContacts.png", planes=("xz",))
-        cap_lines_figure(per, fig_dir / "capLines.png")
-        written += [fig_dir / "capContacts.png", fig_dir / "capLines.png"]
+    for task in dict.fromkeys(t for t, _, _ in episodes):  # each task once, in order
+        kind = success_kind(out, episodes, task, source) or ""
+        figures = FIGURES.get(kind, ())
+        if not figures:
+            continue
+        per = _logs(out, episodes, task, source)
+        for figure in figures:
+            path = figure_path(fig_dir, task, kind, figure)
+            figure.draw(per, path)
+            written.append(path)
     return written

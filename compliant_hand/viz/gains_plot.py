@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from compliant_hand.io import atomic_write_bytes
-from compliant_hand.rollout import EpisodeLog
+from compliant_hand.results import EpisodeLog
 
 FINGERS = ("WR", "TH", "FF", "MF", "RF", "LF")
 ROWS = (
@@ -25,7 +25,10 @@ def finger_of(joint_name: str) -> str:
 
 
 def gains_figure(log: EpisodeLog):
-    """A 3 x n_fingers grid: rows K_s, K_d, v; one line per joint of the finger."""
+    """A 3 x n_fingers grid: rows K_s [N m/rad], K_d [N m s/rad], v [N m] against t [s].
+
+    One line per joint of the finger; a matplotlib :class:`~matplotlib.figure.Figure`.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

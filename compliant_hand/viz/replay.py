@@ -3,10 +3,12 @@
 The scene of every animation frame is rebuilt from the log: the hand joints from ``q``,
 the task joint (door hinge, cap) from ``task_joint``, free objects from ``objects``,
 then MuJoCo's forward kinematics gives each geom's pose. Link colours follow the logged
-gain of each link's joint on the fixed scale of :mod:`compliant_hand.viz.viewer`;
-contacts are drawn from ``contact_*`` (arrow along ``contact_fvec`` when the log has it,
-otherwise from the contact point towards the touched body's centre, length by the
-logged normal force).
+gain of each link's joint on the fixed scale of :mod:`compliant_hand.viz.colors`;
+contacts are drawn from ``contact_*`` with the viewer's arrows: along the force on the
+touched body (:attr:`compliant_hand.sim.Contact.force`), which is ``-contact_fvec`` as
+the log keeps the force on the hand link; logs without ``contact_fvec`` get an arrow
+from the contact point towards the touched body's centre, length by the logged normal
+force.
 
 The HTML file embeds meshcat's JavaScript and the whole animation: it opens offline.
 ``OUT.html#t=2.5`` opens it paused at t = 2.5 s (what the browser test and the README
@@ -26,15 +28,11 @@ import numpy as np
 
 from compliant_hand.exceptions import CompliantHandError
 from compliant_hand.io import atomic_write_text
-from compliant_hand.rollout import EpisodeLog
-from compliant_hand.viz.viewer import (
-    CONTACT_SLOTS,
-    ROOT,
-    HandViewer,
-    contact_arrow_pose,
-    force_color,
-    legend_html,
-)
+from compliant_hand.results import EpisodeLog
+from compliant_hand.viz.colors import force_color
+from compliant_hand.viz.html import legend_html
+from compliant_hand.viz.meshes import contact_arrow_pose
+from compliant_hand.viz.viewer import CONTACT_SLOTS, ROOT, HandViewer, start_server
 
 DEFAULT_FPS = 25.0  # animation frames per second (the log is at 100 Hz)
 
@@ -80,6 +78,23 @@ def _set_state(task, log: EpisodeLog, i: int) -> mujoco.MjData:
     return data
 
 
+def force_on_object(arrays, row: int, data: mujoco.MjData) -> np.ndarray:
+    """The force [N] the hand exerted on the touched body at contact row ``row`` (world frame).
+
+    That is :attr:`compliant_hand.sim.Contact.force`; the log's ``contact_fvec`` holds the
+    force on the hand link, so this is its negative. A log without ``contact_fvec`` gives
+    the logged normal force ``contact_force`` [N] along the line from the contact point to
+    the centre of the touched body ``contact_other`` (posed in ``data``).
+    """
+    pos = np.asarray(arrays["contact_pos"][row], float)
+    if "contact_fvec" in arrays:
+        return -np.asarray(arrays["contact_fvec"][row], float)
+    fn = float(arrays["contact_force"][row])
+    centre = data.xpos[int(arrays["contact_other"][row])] if "contact_other" in arrays else pos
+    d = centre - pos
+    return fn * d / max(np.linalg.norm(d), 1e-9)
+
+
 def build_replay(
     log: EpisodeLog,
     task=None,
@@ -111,7 +126,6 @@ def build_replay(
     lay = viewer.layout
     anim = ma.Animation(default_framerate=fps)
     ct = np.asarray(a.get("contact_t", np.zeros(0)), float)
-    fvec = a.get("contact_fvec")
     replay = Replay(viewer, anim, times, samples)
     rows_of = [np.flatnonzero(np.abs(ct - t_log[i]) < 1e-9)[:CONTACT_SLOTS] for i in samples]
     slots = max((len(r) for r in rows_of), default=0)  # marker slots this replay ever uses
@@ -132,12 +146,7 @@ def build_replay(
             for s, r in enumerate(rows):
                 pos = a["contact_pos"][r]
                 fn = float(a["contact_force"][r])
-                if fvec is not None:
-                    f_obj = -np.asarray(fvec[r], float)
-                else:
-                    centre = data.xpos[int(a["contact_other"][r])] if "contact_other" in a else pos
-                    d = centre - pos
-                    f_obj = fn * d / max(np.linalg.norm(d), 1e-9)
+                f_obj = force_on_object(a, int(r), data)
                 base = f"{ROOT}/contacts/c{s}"
                 P = np.eye(4)
                 P[:3, 3] = pos
@@ -181,8 +190,6 @@ def play_live(
     log: EpisodeLog | str | Path, task=None, *, quantity: str = "stiffness", fps: float = DEFAULT_FPS
 ) -> Replay:
     """Start a meshcat server (127.0.0.1, URL printed) and load the animation of ``log`` into it."""
-    from compliant_hand.viz.viewer import start_server
-
     log = EpisodeLog.load(log) if isinstance(log, (str, Path)) else log
     vis = start_server()
     replay = build_replay(log, task, quantity=quantity, fps=fps, vis=vis)
