@@ -8,8 +8,8 @@ from pathlib import Path
 
 from compliant_hand.cli.common import require_extra
 from compliant_hand.exceptions import CompliantHandError
+from compliant_hand.viz.colors import QUANTITIES  # what colours the hand links (pure numpy, no meshcat)
 
-QUANTITIES = ("stiffness", "damping", "feedforward")  # what colours the hand links
 SOURCE_HELP = (
     "scripted: the TeachNet-like demonstrator stream; teachnet: the demonstrator rendered and read "
     "by TeachNet; teachnet-camera: a RealSense depth camera read by TeachNet; replay: a recorded "
