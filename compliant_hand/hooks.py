@@ -74,9 +74,7 @@ class EpisodeObserver(Protocol):
     def start(self, task: Any) -> None:
         """The episode starts; ``task`` has just been reset."""
 
-    def sample(
-        self, t: float, task: Any, out: ControlOutput, contacts: Sequence[Contact]
-    ) -> None:
+    def sample(self, t: float, task: Any, out: ControlOutput, contacts: Sequence[Contact]) -> None:
         """One logged sample at time ``t`` [s]: the plant's state is ``task.sim.data``.
 
         ``out`` is the controller's output of this step (``out.tau`` the torque sent to the

@@ -206,7 +206,9 @@ def run_episode(
         (tracking, contact forces, the task's own metrics, torque safety counts).
     """
     if isinstance(source, (int, np.integer)):
-        raise InvalidParameterError("run_episode(task, controller, source, *, seed=...): seed is keyword-only")
+        raise InvalidParameterError(
+            "run_episode(task, controller, source, *, seed=...): seed is keyword-only"
+        )
     if not (isinstance(log_every, (int, np.integer)) and log_every > 0):
         raise InvalidParameterError(f"log_every must be a positive integer, got {log_every!r}")
     spec, sim, hand = task.spec, task.sim, task.hand

@@ -23,9 +23,13 @@ def contact_summary(task) -> str:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--headless", action="store_true", help="no meshcat viewer")
-    parser.add_argument("--steps", type=int, default=None, help="control steps at 1 kHz (default: the whole task)")
+    parser.add_argument(
+        "--steps", type=int, default=None, help="control steps at 1 kHz (default: the whole task)"
+    )
     parser.add_argument("--task", default="grasp_cube", help="a registered task or a scenario YAML file")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)

@@ -42,7 +42,9 @@ def planar_finger() -> pin.Model:
 
 
 def main(argv=None) -> float:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--headless", action="store_true", help="no viewer (this example opens none)")
     parser.add_argument("--steps", type=int, default=2000, help="control steps at 1 kHz")
     args = parser.parse_args(argv)

@@ -20,7 +20,9 @@ from compliant_hand.vision.retarget import Retargeter
 
 
 def main(argv=None) -> float:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--headless", action="store_true", help="no viewer (this example opens none)")
     parser.add_argument("--steps", type=int, default=60, help="camera frames (30 Hz)")
     args = parser.parse_args(argv)

@@ -22,7 +22,9 @@ from compliant_hand.targets import make_source
 
 
 def main(argv=None) -> float:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--headless", action="store_true", help="no meshcat viewer")
     parser.add_argument("--steps", type=int, default=2000, help="control steps at 1 kHz")
     parser.add_argument("--task", default="turn_cap", help="a registered task or a scenario YAML file")

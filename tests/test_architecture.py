@@ -99,7 +99,11 @@ def _floor(module: str) -> int | None:
 
 
 def test_every_top_level_module_has_a_floor():
-    tops = {_module_name(p).split(".")[1] for p in PACKAGE.rglob("*.py") if p.parent != PACKAGE or p.stem != "__init__"}
+    tops = {
+        _module_name(p).split(".")[1]
+        for p in PACKAGE.rglob("*.py")
+        if p.parent != PACKAGE or p.stem != "__init__"
+    }
     assert tops <= set(FLOORS), f"modules without a floor: {sorted(tops - set(FLOORS))}"
 
 
@@ -170,4 +174,6 @@ def test_modules_stay_small_or_say_why(path):
     lines = path.read_text().count("\n")
     if lines > MAX_LINES:
         doc = ast.get_docstring(ast.parse(path.read_text())) or ""
-        assert "one idea" in doc, f"{path.name} has {lines} lines; split it or say in its docstring why it is one idea"
+        assert "one idea" in doc, (
+            f"{path.name} has {lines} lines; split it or say in its docstring why it is one idea"
+        )

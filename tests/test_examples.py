@@ -15,7 +15,12 @@ CASES = {
     "reach_shadow_pose.py": (1500, r"max \|q - q_target\| = ([0-9.]+) rad", lambda x: x < 0.02, None),
     "adaptive_grasp.py": (1500, r"tracking_rms\s+([0-9.e-]+)", lambda x: 0.0 < x < 0.5, None),
     "position_baseline.py": (600, r"\nposition\s+\S+\s+([0-9.e-]+)", lambda x: 0.0 < x < 0.5, None),
-    "teleop_replay.py": (400, r"max \|q_des\(live\) - q_des\(replay\)\| = ([0-9.]+) rad", lambda x: x < 0.05, None),
+    "teleop_replay.py": (
+        400,
+        r"max \|q_des\(live\) - q_des\(replay\)\| = ([0-9.]+) rad",
+        lambda x: x < 0.05,
+        None,
+    ),
     "teachnet_offline.py": (8, r"mean \|error\| ([0-9.]+) rad", lambda x: x < 0.2, "torch"),
     "own_pinocchio_model.py": (2000, r"max \|q - q_target\| = ([0-9.]+) rad", lambda x: x < 0.01, None),
 }

@@ -18,8 +18,8 @@ pytestmark = pytest.mark.skipif(not SHIPPED.exists(), reason="shipped checkpoint
 
 @pytest.fixture(scope="module")
 def source():
-    from compliant_hand.vision.render import RenderBackendError
     from compliant_hand.targets.teachnet import TeachNetTargetSource
+    from compliant_hand.vision.render import RenderBackendError
 
     hand = HandModel.shadow_hand()
     src = TeachNetTargetSource(hand=hand)

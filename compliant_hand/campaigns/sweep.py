@@ -51,7 +51,9 @@ def sweep(
     progress: bool = True,
 ) -> dict:
     """Run the sweep, write ``sweep.md`` and ``sweep.json`` under ``out``; return the JSON content."""
-    jobs = [(t, c, bw, s) for c, values in grid.items() for bw in values for t in tasks for s in range(trials)]
+    jobs = [
+        (t, c, bw, s) for c, values in grid.items() for bw in values for t in tasks for s in range(trials)
+    ]
     rows = execute(_episode, jobs, workers=workers, progress=progress, what="sweep episodes")
     table: dict[str, dict] = {}
     for t, c, bw, _seed, m in sorted(rows, key=lambda r: r[:4]):

@@ -1,4 +1,4 @@
-"""``compliant-hand faults``: the fault-injection campaign (engine: :mod:`compliant_hand.campaigns.faults`)."""
+"""``compliant-hand faults``: the fault-injection campaign (its engine is campaigns.faults)."""
 
 from __future__ import annotations
 

@@ -106,12 +106,22 @@ def _touch(success, arrays, release_t, meta) -> dict:
 SUCCESS_KINDS: dict[str, SuccessKind] = {
     k.name: k
     for k in (
-        SuccessKind("hold", frozenset({"kind", "object", "min_hold_time", "max_slip"}), _hold, "hold_time", "s"),
         SuccessKind(
-            "door", frozenset({"kind", "joint", "min_angle"}), _joint_angle("door_angle"), "door_angle_max", "rad"
+            "hold", frozenset({"kind", "object", "min_hold_time", "max_slip"}), _hold, "hold_time", "s"
         ),
         SuccessKind(
-            "cap", frozenset({"kind", "joint", "min_angle"}), _joint_angle("cap_angle"), "cap_angle_max", "rad"
+            "door",
+            frozenset({"kind", "joint", "min_angle"}),
+            _joint_angle("door_angle"),
+            "door_angle_max",
+            "rad",
+        ),
+        SuccessKind(
+            "cap",
+            frozenset({"kind", "joint", "min_angle"}),
+            _joint_angle("cap_angle"),
+            "cap_angle_max",
+            "rad",
         ),
         SuccessKind(
             "touch",

@@ -190,6 +190,14 @@ class Task:
         return [
             Contact(bn[h], bn[o], gn[hg], gn[og], p, n, f, fn, h, o)
             for h, o, hg, og, p, n, f, fn in zip(
-                hand_body, other, hand_geom, other_geom, positions, normal, force, local[:, 0].tolist(), strict=True
+                hand_body,
+                other,
+                hand_geom,
+                other_geom,
+                positions,
+                normal,
+                force,
+                local[:, 0].tolist(),
+                strict=True,
             )
         ]

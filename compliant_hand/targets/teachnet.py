@@ -161,7 +161,12 @@ class TeachNetTargetSource:
         return None if self._held is None else self._held.copy()
 
     def params(self) -> dict[str, Any]:  # noqa: D102
-        return {"name": self.name, "checkpoint": self.checkpoint.name, "rate_hz": self.rate, "seed": self.seed}
+        return {
+            "name": self.name,
+            "checkpoint": self.checkpoint.name,
+            "rate_hz": self.rate,
+            "seed": self.seed,
+        }
 
 
 class RenderedTeachNetSource:
