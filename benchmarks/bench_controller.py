@@ -1,8 +1,9 @@
 """Median time per compute() of the adaptive controller on the Shadow hand (24 DoF, N = 10).
 
 Also times the bare Pinocchio work a model-aware controller cannot avoid (crba + gravity)
-in the same run. Last line: ``controller_us=... bare_pinocchio_us=... ratio=...`` for
-``tau_model="gravity"``.
+in the same run, and a loop that updates the model itself and hands it over with
+``compute(..., model_updated=True)`` against one that lets ``compute`` update it again.
+Last line: ``controller_us=... bare_pinocchio_us=... ratio=...`` for ``tau_model="gravity"``.
 
 Usage: python benchmarks/bench_controller.py [--calls 10000]
 """
@@ -52,6 +53,20 @@ def main() -> None:
             step()
         results[tau_model] = median_us(step, args.calls)
         print(f"tau_model={tau_model:<20} {results[tau_model]:8.2f} us/compute")
+    ctrl = AdaptiveImpedanceController(hand, tau_model="gravity", n_basis=10)
+    for flag in (False, True):
+        ctrl.reset(qs[0])
+        i = [0]
+
+        def loop(ctrl=ctrl, i=i, flag=flag):  # the caller needs the model too (e.g. fingertips)
+            k = i[0] = (i[0] + 1) & 63
+            hand.update(qs[k], vs[k])
+            ctrl.compute(qs[k], vs[k], q_des, dt, model_updated=flag)
+
+        for _ in range(500):
+            loop()
+        us = median_us(loop, args.calls)
+        print(f"caller updates the model, model_updated={flag!s:<5} {us:8.2f} us/step")
     model, data = hand.model, hand.data
     j = [0]
 

@@ -1,6 +1,6 @@
 """Minimal control loop: the adaptive controller drives the MuJoCo Shadow hand to a pose.
 
-    python examples/shadow_adaptive_reach.py --headless --steps 2000
+    python examples/reach_shadow_pose.py --headless --steps 2000
 
 Prints the final tracking error. (No viewer is opened; ``--headless`` is accepted for
 symmetry with the other examples.)

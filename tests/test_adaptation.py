@@ -1,13 +1,17 @@
-"""Update laws, forgetting, projection and the phase/basis against closed forms."""
+"""Update laws, forgetting, projection and the phase/basis against closed forms.
+
+The readable law lives in tests/reference_adaptation.py; the controller's in-place fast
+path is checked against it over random sequences.
+"""
 
 import math
 
 import numpy as np
 import pytest
+import reference_adaptation as ad
 
 from compliant_hand import HandModel
 from compliant_hand.controllers import AdaptiveImpedanceController, PhaseBasis, gaussian_basis
-from compliant_hand.controllers import adaptation as ad
 from compliant_hand.exceptions import InvalidParameterError
 
 PENDULUM = "tests/models/pendulum2.urdf"
@@ -67,9 +71,9 @@ def test_controller_update_matches_closed_form(pendulum):
         n_basis=N,
         tau_s=tau_s,
         pi=pi,
-        q_k=[30.0, 40.0],
-        q_d=[3.0, 4.0],
-        q_v=[50.0, 60.0],
+        rate_k=[30.0, 40.0],
+        rate_d=[3.0, 4.0],
+        rate_v=[50.0, 60.0],
         stiffness0=[100.0, 20.0],
         damping0=[5.0, 1.0],
         feedforward0=[0.1, -0.2],
@@ -113,9 +117,9 @@ def test_inertia_normalised_rate_formula(pendulum):
         tau_model="none",
         freeze_phase=True,
         n_basis=1,
-        q_k=0.0,
-        q_d=0.0,
-        q_v=[2.0, 3.0],
+        rate_k=0.0,
+        rate_d=0.0,
+        rate_v=[2.0, 3.0],
         max_target_velocity=np.inf,
     )
     q0 = np.zeros(2)
@@ -173,9 +177,9 @@ def test_persistent_error_grows_stiffness_forgetting_bounds_it(pendulum):
         tau_model="none",
         freeze_phase=True,
         n_basis=3,
-        q_k=1e4,
-        q_d=0.0,
-        q_v=0.0,
+        rate_k=1e4,
+        rate_d=0.0,
+        rate_v=0.0,
         stiffness0=10.0,
         damping0=1.0,
         max_target_velocity=np.inf,
@@ -202,3 +206,73 @@ def test_persistent_error_grows_stiffness_forgetting_bounds_it(pendulum):
     k = _persistent(bd, 3000)
     assert (k[:, 0] <= 50.0).all() and (k[:, 1] <= 30.0).all()
     np.testing.assert_allclose(k[-1], [50.0, 30.0], rtol=1e-3)  # weights with small g_n arrive last
+
+
+@pytest.fixture(scope="module")
+def shadow():
+    return HandModel.shadow_hand()
+
+
+@pytest.mark.parametrize("forgetting", [False, True])
+@pytest.mark.parametrize("bounds", [False, True])
+@pytest.mark.parametrize("inertia_normalised", [False, True])
+@pytest.mark.parametrize("hand_name", ["pendulum", "shadow"])
+def test_fast_path_equals_reference_over_random_sequences(
+    request, hand_name, forgetting, bounds, inertia_normalised
+):
+    """advance()/gains() (in place, base + delta split, cached rates·dt) == the readable law."""
+    hand = request.getfixturevalue(hand_name)
+    nv = hand.nv
+    rng = np.random.default_rng(hash((hand_name, forgetting, bounds, inertia_normalised)) % 2**32)
+    m = AdaptiveImpedanceController(hand).reference_inertia
+    ctrl = AdaptiveImpedanceController(
+        hand,
+        n_basis=6,
+        tau_s=0.3,
+        pi=rng.uniform(2.0, 20.0, nv),
+        rate_k=rng.uniform(0.5, 2.0, nv) * 2e5 * m,
+        rate_d=rng.uniform(0.5, 2.0, nv) * 1e3 * m,
+        rate_v=rng.uniform(0.5, 2.0, nv) * 5e3 * m,
+        stiffness0=rng.uniform(0.2, 0.8, (nv, 6)) * m[:, None] * 1e3,  # per-basis: no constant base
+        damping0=rng.uniform(0.2, 0.8, nv) * m * 60.0,  # per joint: lives in the base
+        inertia_normalised=inertia_normalised,
+        forgetting=forgetting,
+        forgetting_a=2.0,
+        forgetting_b=0.5,
+        bounds=bounds,
+        k_max=m * 1.5e3,  # tight enough for the bounds to be hit
+        d_max=m * 80.0,
+        v_max=hand.effort_limit * 0.05,
+        tau_model="none",
+        stale_after=None,
+        max_target_velocity=np.inf,
+    )
+    q0 = hand.neutral()
+    ctrl.reset(q0)
+    theta = ctrl.theta
+    lower = np.stack([np.zeros(nv), np.zeros(nv), -ctrl.v_max])
+    upper = np.stack([ctrl.k_max, ctrl.d_max, ctrl.v_max])
+    hit = 0
+    for k in range(300):
+        q = np.clip(q0 + rng.normal(scale=0.3, size=nv), hand.lower, hand.upper)
+        v = rng.normal(scale=1.0, size=nv)
+        q_des = np.clip(q0 + rng.normal(scale=0.3, size=nv), hand.lower, hand.upper)
+        v_des = rng.normal(size=nv) if k % 3 == 0 else None
+        dt = 0.001 if k % 4 else float(rng.uniform(5e-4, 3e-3))  # constant and varying dt
+        out = ctrl.compute(q, v, q_des, dt, v_des)
+        e = q - out.q_des
+        e_dot = v if v_des is None else v - v_des
+        eps = ad.sliding_error(e, e_dot, ctrl.pi)
+        M_diag = np.diag(hand.mass_matrix())  # compute left the hand at (q, v)
+        theta, prof = ad.controller_step(
+            theta, e, e_dot, eps, ctrl.basis.g,
+            rates=np.stack([ctrl.rate_k, ctrl.rate_d, ctrl.rate_v]), dt=dt, M_diag=M_diag,
+            reference_inertia=ctrl.reference_inertia, inertia_normalised=inertia_normalised,
+            forgetting=forgetting, a=2.0, b=0.5, bounds=bounds, lower=lower, upper=upper,
+        )  # fmt: skip
+        hit += int((theta == lower[:, :, None]).any() or (theta == upper[:, :, None]).any())
+        scale = np.abs(theta).max(axis=(1, 2), keepdims=True) + 1e-300
+        assert (np.abs(ctrl.theta - theta) / scale).max() <= 1e-12, k
+        got = np.stack([out.stiffness, out.damping, out.feedforward])
+        assert (np.abs(got - prof) / scale[:, :, 0]).max() <= 1e-12, k
+    assert not bounds or hit > 10  # the bounds really acted

@@ -133,7 +133,7 @@ def _task_cell(entry: dict) -> str:
         if name in entry["metrics"]:
             m = entry["metrics"][name]
             scale, unit = (kind.scale, kind.unit) if name == kind.headline else (1.0, "")
-            parts.append(f"{name} {m['mean'] * scale:.3g}±{m['std'] * scale:.2g} {unit}")
+            parts.append(f"{name} {m['mean'] * scale:.3g}±{m['std'] * scale:.2g} {unit}".rstrip())
     return "; ".join(parts)
 
 

@@ -1,25 +1,33 @@
 """Controllers: the seed's adaptive impedance controller, two baselines, the safety layer.
 
-All three controllers share :class:`Controller` (target filter → control law →
-saturation) and return a :class:`ControlOutput`::
+All three controllers share :class:`Controller` (target filter → model term → advance →
+gains → saturation) and return a :class:`ControlOutput`::
 
     ctrl = AdaptiveImpedanceController(hand)
     ctrl.reset(q0)
     out = ctrl.compute(q, v, q_des, dt)        # out.tau, out.stiffness, out.damping, ...
+
+A new controller implements :meth:`Controller.advance` and :meth:`Controller.gains`; a new
+model term is registered with :func:`register_model_term`. See docs/controllers.md.
 """
 
-from compliant_hand.controllers.adaptive_impedance_controller import AdaptiveImpedanceController
+from compliant_hand.controllers.adaptive_impedance_controller import (
+    DEFAULT_RATE_PER_INERTIA,
+    PRESETS,
+    AdaptiveImpedanceController,
+)
 from compliant_hand.controllers.basis import PhaseBasis, gaussian_basis
-from compliant_hand.controllers.controller import TAU_MODELS, Controller, ControlOutput
+from compliant_hand.controllers.controller import TAU_MODELS, Controller, ControlOutput, Gains
 from compliant_hand.controllers.fixed_impedance_controller import (
     FixedImpedanceController,
     default_impedance_gains,
 )
+from compliant_hand.controllers.model_terms import MODEL_TERMS, ModelTerm, register_model_term
 from compliant_hand.controllers.position_controller import PositionController
 from compliant_hand.controllers.registry import (
     CONTROLLERS,
-    PRESETS,
     allowed_parameters,
+    controller_config,
     from_config,
     make_controller,
 )
@@ -27,19 +35,25 @@ from compliant_hand.controllers.safety import TargetFilter, saturate
 
 __all__ = [
     "CONTROLLERS",
+    "DEFAULT_RATE_PER_INERTIA",
+    "MODEL_TERMS",
     "PRESETS",
     "TAU_MODELS",
     "AdaptiveImpedanceController",
     "ControlOutput",
     "Controller",
     "FixedImpedanceController",
+    "Gains",
+    "ModelTerm",
     "PhaseBasis",
     "PositionController",
     "TargetFilter",
     "allowed_parameters",
+    "controller_config",
     "default_impedance_gains",
     "from_config",
     "gaussian_basis",
     "make_controller",
+    "register_model_term",
     "saturate",
 ]

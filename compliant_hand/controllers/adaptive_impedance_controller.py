@@ -12,21 +12,53 @@ from compliant_hand.controllers.basis import PhaseBasis
 from compliant_hand.controllers.controller import (
     DEFAULT_CONTROL_DT,
     Controller,
+    Gains,
     inertia_diagonal,
     pd_gains,
     per_joint,
 )
 from compliant_hand.controllers.fixed_impedance_controller import DEFAULT_IMPEDANCE_BANDWIDTH_HZ
-from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.controllers.model_terms import ModelTerm
+from compliant_hand.exceptions import InvalidParameterError, UnknownNameError
 from compliant_hand.hand_model import HandModel
 
-#: Adaptation rates per unit joint inertia (Q_x,i = c_x · m_i, m_i the largest M_ii):
-#: c_k [rad⁻³ s⁻²], c_d [s⁻¹ rad⁻³], c_v [s⁻² rad⁻¹]. See the class docstring.
-DEFAULT_Q_PER_INERTIA = {"k": 2.0e4, "d": 100.0, "v": 500.0}
-#: Bandwidth defining the stiffness bound K_max = m (2π·40 Hz)² [Hz] (ω·dt ≈ 0.25 at 1 kHz).
+_new_gains = tuple.__new__  # builds a Gains without NamedTuple.__new__'s extra call (hot path)
+
+#: Adaptation rates per unit joint inertia (rate_x,i = c_x · m_i, m_i the largest M_ii):
+#: c_k [s⁻² rad⁻³], c_d [s⁻¹ rad⁻³], c_v [s⁻² rad⁻¹].
+DEFAULT_RATE_PER_INERTIA = {"k": 2.0e4, "d": 100.0, "v": 500.0}
+#: Bandwidth defining the stiffness bound K_max = m (2π·40 Hz)² [Hz].
 BOUND_BANDWIDTH_HZ = 40.0
 #: Error at which the stiffness bound alone would saturate the motor [rad].
 BOUND_SATURATION_ERROR = 0.05
+
+#: Presets of the adaptive controller: parameter overrides on top of the constructor's
+#: defaults. ``"default"`` is what we ship (= the constructor defaults); ``"seed_exact"``
+#: is the paper (no forgetting, no bounds, no model term, fixed rates, τ_s = 1 s);
+#: ``"seed_gravity"`` is the paper's laws on top of gravity compensation (an ablation).
+#: Measured comparisons: docs/controllers.md.
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "seed_exact": {
+        "forgetting": False,
+        "bounds": False,
+        "tau_model": "none",
+        "inertia_normalised": False,
+        "tau_s": 1.0,
+    },
+    "seed_gravity": {"forgetting": False, "bounds": False, "tau_model": "gravity"},
+}
+
+
+def preset_parameters(preset: str) -> dict[str, Any]:
+    """The parameter overrides of ``preset`` (a new dict; see :data:`PRESETS`).
+
+    Raises:
+        UnknownNameError: ``preset`` is not a key of :data:`PRESETS`.
+    """
+    if not isinstance(preset, str) or preset not in PRESETS:
+        raise UnknownNameError("preset", str(preset), list(PRESETS))
+    return dict(PRESETS[preset])
 
 
 class AdaptiveImpedanceController(Controller):
@@ -34,7 +66,7 @@ class AdaptiveImpedanceController(Controller):
 
     **Control law** (joint space, per joint i, Pinocchio order)::
 
-        e = q − q_d,    ė = q̇ − q̇_d  (q̇_d = 0 unless given)
+        e = q − q_target,   ė = q̇ − v_des  (v_des = 0 unless given)
         ε = ė + π e                                    sliding error [rad/s]
         K_s = diag(θ_kᵀ g),  K_d = diag(θ_dᵀ g),  v = θ_vᵀ g
         u = K_s e + K_d ė
@@ -43,66 +75,53 @@ class AdaptiveImpedanceController(Controller):
     ``θ_k, θ_d, θ_v ∈ R^{nv×N}``; ``g ∈ R^N`` is the normalised Gaussian basis at the
     phase ``s`` (``ṡ = −s/τ_s``, s = 1 at reset; :class:`PhaseBasis`).
 
-    **Update laws** (seed Eq. 15), integrated by explicit Euler once per :meth:`compute`
-    with its ``dt``, before the torque is formed (the seed's Algorithm 1)::
+    **Update laws** (seed Eq. 15, where the rates are called Q_k, Q_d, Q_v), integrated by
+    explicit Euler in :meth:`advance`, once per :meth:`compute` with its ``dt``, before the
+    torque is formed (the seed's Algorithm 1)::
 
-        θ̇_k,i = Q_k,i ε_i e_i g − γ θ_k,i
-        θ̇_d,i = Q_d,i ε_i ė_i g − γ θ_d,i
-        θ̇_v,i = Q_v,i ε_i g     − γ θ_v,i
+        θ̇_k,i = rate_k,i ε_i e_i g − γ θ_k,i
+        θ̇_d,i = rate_d,i ε_i ė_i g − γ θ_d,i
+        θ̇_v,i = rate_v,i ε_i g     − γ θ_v,i
         γ(ε)  = a / (1 + b ‖ε‖²)     (forgetting, Yang et al. 2011; a = 0 ⇒ the seed)
 
-    followed, when ``bounds`` is on, by the projection of every weight onto
-    ``θ_k ∈ [0, K_max]``, ``θ_d ∈ [0, D_max]``, ``|θ_v| ≤ v_max`` (so K_s, K_d and |v|
-    respect the same bounds at every phase, since g ≥ 0 and Σ g = 1).
+    The phase steps first (``s ← s·exp(−dt/τ_s)``), the weights are updated with the new
+    ``g``, and :meth:`gains` forms ``θᵀ g`` with that same ``g``. When ``bounds`` is on,
+    every weight is then projected onto ``θ_k ∈ [0, K_max]``, ``θ_d ∈ [0, D_max]``,
+    ``|θ_v| ≤ v_max`` (so K_s, K_d and |v| respect the same bounds at every phase, since
+    g ≥ 0 and Σ g = 1).
 
-    **Inertia-normalised adaptation** (``inertia_normalised=True``): the rate actually
-    used at each step is ``Q_x,i(q) = Q_x,i · M_ii(q) / m_i`` with ``m_i`` the joint's
-    reference inertia (largest M_ii over the poses of :func:`inertia_diagonal`), so the
-    adaptation speed follows the inertia the joint moves right now, and one set of
-    per-inertia constants (``DEFAULT_Q_PER_INERTIA``) serves a 2 g phalanx and a wrist.
+    **Inertia-normalised adaptation** (``inertia_normalised=True``): the rate used at each
+    step is ``rate_x,i(q) = rate_x,i · M_ii(q) / m_i`` with ``m_i`` the joint's reference
+    inertia (largest M_ii over the poses of :func:`inertia_diagonal`), so the adaptation
+    speed follows the inertia the joint moves right now.
 
-    **Model term** ``tau_model``: ``"none"`` (the seed), ``"gravity"`` (g(q)) or
-    ``"reference_dynamics"`` (``M q̈_r + C(q, q̇) q̇_r + g``, ``q̇_r = q̇_d − π e``,
-    ``q̈_r = q̈_d − π ė``). The cost ``J_e = ½ εᵀ M(q) ε`` is returned every step.
+    **Stale ramp** (``stale_ramp_time``): while the target watchdog reports stale,
+    adaptation is frozen and the scale on K_s, K_d falls by
+    ``(1 − stale_gain_floor)·dt/stale_ramp_time`` per step down to ``stale_gain_floor``;
+    it rises at the same rate back to 1 once targets are fresh again.
 
-    **Default gains** (per joint from M(q)'s diagonal m_i, armature included): initial
-    weights K_s = m ω₀², K_d = 2 ω₀ m with ω₀ = 2π·5 Hz (critically damped, as
-    :class:`FixedImpedanceController`); ``Q_k = 2e4·m``, ``Q_d = 100·m``, ``Q_v = 500·m``
-    (with π = 10 1/s a constant error is integrated into the feedforward with a time
-    constant of about 0.5 s, and a 0.1 rad error doubles the stiffness in ~1 s); bounds
-    ``K_max = min(m (2π·40 Hz)², effort/0.05 rad)``, ``D_max = 0.5 m/dt`` (keeps the
-    explicit 1 kHz loop far from its damping limit ``D dt/m < 2``), ``v_max`` = the effort
-    limit.
-
-    **Presets.** :meth:`seed_exact` reproduces the paper: no forgetting, no bounds,
-    ``tau_model="none"``, fixed Q, ``τ_s = 1 s``. The constructor's defaults are the
-    preset we ship (``"default"`` in the registry): ``tau_model="gravity"``, bounds on,
-    forgetting on (a = 0.1 1/s, b = 100 s²/rad²). Why, from what we measured (1 kHz
-    MuJoCo plant, default gains): on the pendulum twin held at (0.5, −0.3) rad the seed's
-    variant sags by 4e-3 rad for the first ~3 s, because each basis function's feedforward
-    weight starts at zero and must be relearned as the phase moves on (3e-5 rad once the
-    phase has passed the last centre, at 5 s), whereas with gravity compensation the error
-    is 0 from the first step. On the Shadow hand reaching a half-closed pose
-    (``examples/shadow_adaptive_reach.py``) the max joint error after 1 / 2 / 3 s is
-    4.4e-2 / 3.4e-2 / 3.3e-2 rad for ``seed_exact`` (it plateaus), 1.2e-2 / 3.5e-3 / 1.9e-4
-    rad for the default, 2.0e-1 / 3.3e-2 / 5.5e-3 rad for the fixed-gain baseline. Without a
-    model term, forgetting would leave a steady error ∝ γ; with it, forgetting only unlearns
-    what the model already explains. Bounds keep K_s below the stability limit of the 1 kHz
-    explicit loop and the feedforward within the motor's range during long contacts, where
-    the seed's laws wind up without limit.
+    **Default parameters** (per joint, from M(q)'s diagonal m_i [kg m²], armature included):
+    initial weights ``K_s = m ω₀²``, ``K_d = 2 ω₀ m`` with ``ω₀ = 2π·bandwidth_hz``
+    (critically damped, as :class:`FixedImpedanceController`);
+    ``rate_x = c_x·m`` with ``c`` = :data:`DEFAULT_RATE_PER_INERTIA`; bounds
+    ``K_max = min(m (2π·40 Hz)², effort/0.05 rad)``, ``D_max = 0.5 m/control_dt``,
+    ``v_max`` = the effort limit; forgetting ``a = 0.1 1/s``, ``b = 100 s²/rad²``;
+    ``tau_model="gravity"``. These are the ``"default"`` preset; :meth:`seed_exact` and
+    :data:`PRESETS` give the paper's variant. Why these defaults, with measurements:
+    docs/controllers.md.
 
     Args:
         hand: the hand model (Pinocchio).
         stiffness0: initial θ_k [N m/rad]: scalar, (nv,) (same weight for every basis
             function) or (nv, N); default ``m ω₀²``.
         damping0: initial θ_d [N m s/rad], same shapes; default ``2 ω₀ m``.
-        bandwidth_hz: ω₀/2π of the default initial weights [Hz] (default 5, as the fixed
-            baseline's default; the task configs set it from the gain sweep).
+        bandwidth_hz: ω₀/2π of the default initial weights [Hz] (default 5).
         feedforward0: initial θ_v [N m], same shapes; default 0.
-        q_k: Q_k per joint [N m rad⁻³] (scalar or (nv,)); default ``2e4·m_i``.
-        q_d: Q_d per joint [N m s rad⁻³]; default ``100·m_i``.
-        q_v: Q_v per joint [N m rad⁻¹]; default ``500·m_i``.
-        inertia_normalised: scale Q by ``M_ii(q)/m_i`` every step (default False).
+        rate_k: stiffness adaptation rate per joint [N m rad⁻³] (scalar or (nv,));
+            default ``2e4·m_i``.
+        rate_d: damping adaptation rate per joint [N m s rad⁻³]; default ``100·m_i``.
+        rate_v: feedforward adaptation rate per joint [N m rad⁻¹]; default ``500·m_i``.
+        inertia_normalised: scale the rates by ``M_ii(q)/m_i`` every step (default False).
         forgetting: apply γ(ε) (default True).
         forgetting_a: a [1/s] (default 0.1).
         forgetting_b: b [s²/rad²] (default 100).
@@ -116,12 +135,11 @@ class AdaptiveImpedanceController(Controller):
         centres: explicit centres c_n (N,) (phase units).
         widths: explicit widths h_n (N,) [1/phase²].
         freeze_phase: keep s = 1 (open-ended teleoperation).
-        stale_ramp_time: when the target watchdog reports stale, ramp K_s and K_d down to
-            ``stale_gain_floor`` of their value over this time [s] and freeze adaptation;
-            ``None`` (default) disables the ramp.
+        stale_ramp_time: the stale ramp's duration [s]; ``None`` (default) disables it.
         stale_gain_floor: the fraction the ramp ends at (0..1, default 0.2).
         control_dt: control period the default bounds are sized for [s] (default 1 ms).
-        tau_model: ``"none"`` | ``"gravity"`` | ``"reference_dynamics"`` (default gravity).
+        tau_model: a model-term name or object (default ``"gravity"``; see
+            :class:`Controller`).
         **kwargs: the shared :class:`Controller` options: ``pi`` π [1/s] (default 10),
             ``effort_limit`` [N m], ``max_target_velocity`` [rad/s], ``clip_targets``,
             ``stale_after`` [s].
@@ -137,9 +155,9 @@ class AdaptiveImpedanceController(Controller):
         damping0: float | npt.ArrayLike | None = None,
         bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
         feedforward0: float | npt.ArrayLike | None = None,
-        q_k: float | npt.ArrayLike | None = None,
-        q_d: float | npt.ArrayLike | None = None,
-        q_v: float | npt.ArrayLike | None = None,
+        rate_k: float | npt.ArrayLike | None = None,
+        rate_d: float | npt.ArrayLike | None = None,
+        rate_v: float | npt.ArrayLike | None = None,
         inertia_normalised: bool = False,
         forgetting: bool = True,
         forgetting_a: float = 0.1,
@@ -157,7 +175,7 @@ class AdaptiveImpedanceController(Controller):
         stale_ramp_time: float | None = None,
         stale_gain_floor: float = 0.2,
         control_dt: float = DEFAULT_CONTROL_DT,
-        tau_model: str = "gravity",
+        tau_model: str | ModelTerm = "gravity",
         **kwargs,
     ):
         super().__init__(hand, tau_model=tau_model, **kwargs)
@@ -179,13 +197,13 @@ class AdaptiveImpedanceController(Controller):
                 self._initial(feedforward0, np.zeros(nv), "feedforward0", N, nonneg=False),
             ]
         )  # (3, nv, N)
-        c = DEFAULT_Q_PER_INERTIA
-        self.q_k = per_joint(c["k"] * m if q_k is None else q_k, nv, "q_k")
-        self.q_d = per_joint(c["d"] * m if q_d is None else q_d, nv, "q_d")
-        self.q_v = per_joint(c["v"] * m if q_v is None else q_v, nv, "q_v")
-        self._Q = np.stack([self.q_k, self.q_d, self.q_v])  # (3, nv)
+        c = DEFAULT_RATE_PER_INERTIA
+        self.rate_k = per_joint(c["k"] * m if rate_k is None else rate_k, nv, "rate_k")
+        self.rate_d = per_joint(c["d"] * m if rate_d is None else rate_d, nv, "rate_d")
+        self.rate_v = per_joint(c["v"] * m if rate_v is None else rate_v, nv, "rate_v")
+        self._rates = np.stack([self.rate_k, self.rate_d, self.rate_v])  # (3, nv)
         self.inertia_normalised = bool(inertia_normalised)
-        self._Q_per_m = np.divide(self._Q, m, out=np.zeros_like(self._Q), where=m > 0)
+        self._rates_per_m = np.divide(self._rates, m, out=np.zeros_like(self._rates), where=m > 0)
         self.forgetting = bool(forgetting)
         if not (
             math.isfinite(forgetting_a)
@@ -229,17 +247,9 @@ class AdaptiveImpedanceController(Controller):
 
     # ------------------------------------------------------------------ presets
     @classmethod
-    def seed_exact(cls, hand: HandModel, **overrides) -> AdaptiveImpedanceController:
-        """The paper's controller exactly: no forgetting, no bounds, no model term, fixed Q, τ_s = 1 s."""
-        params: dict[str, Any] = {
-            "forgetting": False,
-            "bounds": False,
-            "tau_model": "none",
-            "inertia_normalised": False,
-            "tau_s": 1.0,
-        }
-        params.update(overrides)
-        return cls(hand, **params)
+    def seed_exact(cls, hand: HandModel, **overrides: Any) -> AdaptiveImpedanceController:
+        """The paper's controller: :data:`PRESETS` ``["seed_exact"]`` plus ``overrides``."""
+        return cls(hand, **{**preset_parameters("seed_exact"), **overrides})
 
     def _initial(self, value, default: np.ndarray, name: str, N: int, nonneg: bool = True) -> np.ndarray:
         nv = self.nv
@@ -255,7 +265,7 @@ class AdaptiveImpedanceController(Controller):
     # ------------------------------------------------------------------ state
     def _reset(self) -> None:
         # θ = base[:, :, None] + delta. Without forgetting, a per-joint constant initial
-        # weight lives in ``base`` so that with Q = 0, θᵀg equals it bit for bit (Σg = 1
+        # weight lives in ``base`` so that with zero rates, θᵀg equals it bit for bit (Σg = 1
         # holds only to rounding); the bounds are then applied to delta shifted by base.
         t0 = self._theta0
         if self.forgetting:
@@ -271,7 +281,7 @@ class AdaptiveImpedanceController(Controller):
         self._drive = np.empty((3, self.nv))
         self._err = np.ones((3, self.nv))  # rows: e, ė, 1
         self._outer = np.empty_like(self._delta)
-        self._qdt_dt = None
+        self._cached_dt = None
         self.basis.reset()
 
     @property
@@ -296,24 +306,34 @@ class AdaptiveImpedanceController(Controller):
 
     @property
     def phase(self) -> float:
-        """Current phase s."""
+        """Current phase s (dimensionless, 1 at reset)."""
         return self.basis.s
 
-    def _gains(self, e, e_dot, eps, dt, M):
+    def advance(self, e, e_dot, eps, dt, M) -> None:
+        """Step the phase, then the weights (with the new g), then the stale-ramp scale.
+
+        Args:
+            e: ``q − q_target`` (nv,) [rad].
+            e_dot: ``q̇ − v_des`` (nv,) [rad/s].
+            eps: sliding error ε (nv,) [rad/s].
+            dt: time step [s].
+            M: M(q) (nv, nv) [kg m²] (its diagonal scales the rates when inertia-normalised).
+        """
         g = self.basis.step(dt)
-        if not (self.stale_ramp_time is not None and self.target_filter.stale):
+        ramp = self.stale_ramp_time is not None
+        if not (ramp and self.target_filter.stale):
             err, drive = self._err, self._drive
             err[0] = e
             err[1] = e_dot
             np.multiply(err, eps, out=drive)
             if self.inertia_normalised:
-                drive *= self._Q_per_m * M.diagonal()
+                drive *= self._rates_per_m * M.diagonal()
                 drive *= dt
             else:
-                if self._qdt_dt != dt:  # cache Q·dt for a constant control period
-                    self._qdt = self._Q * dt
-                    self._qdt_dt = dt
-                drive *= self._qdt
+                if self._cached_dt != dt:  # cache rates·dt for a constant control period
+                    self._rates_dt = self._rates * dt
+                    self._cached_dt = dt
+                drive *= self._rates_dt
             delta = self._delta
             if self.forgetting:
                 gamma = self.forgetting_a / (1.0 + self.forgetting_b * eps.dot(eps))
@@ -323,20 +343,26 @@ class AdaptiveImpedanceController(Controller):
             if self.bounds:
                 np.maximum(delta, self._dlo, out=delta)
                 np.minimum(delta, self._dhi, out=delta)
-        prof = self._delta @ g
-        prof += self._base
-        if self.bounds:  # exact bounds despite rounding in θᵀg
-            np.maximum(prof, self._lo, out=prof)
-            np.minimum(prof, self._hi, out=prof)
-        if self.stale_ramp_time is not None:
+        if ramp:
             rate = (1.0 - self.stale_gain_floor) * dt / self.stale_ramp_time
             if self.target_filter.stale:
                 self._scale = max(self._scale - rate, self.stale_gain_floor)
             else:
                 self._scale = min(self._scale + rate, 1.0)
-            if self._scale != 1.0:
-                prof[:2] *= self._scale
-        return prof[0], prof[1], prof[2]
+
+    def gains(self) -> Gains:
+        """``K_s = θ_kᵀ g``, ``K_d = θ_dᵀ g`` (times the stale-ramp scale), ``v = θ_vᵀ g``.
+
+        A pure read at the current phase (new arrays each call): [N m/rad], [N m s/rad], [N m].
+        """
+        prof = self._delta @ self.basis.g
+        prof += self._base
+        if self.bounds:  # exact bounds despite rounding in θᵀg
+            np.maximum(prof, self._lo, out=prof)
+            np.minimum(prof, self._hi, out=prof)
+        if self._scale != 1.0:
+            prof[:2] *= self._scale
+        return _new_gains(Gains, (prof[0], prof[1], prof[2]))  # = Gains(prof[0], prof[1], prof[2])
 
     def _params(self) -> dict:
         p = {
@@ -344,9 +370,9 @@ class AdaptiveImpedanceController(Controller):
             "stiffness0": self._theta0[0].tolist(),
             "damping0": self._theta0[1].tolist(),
             "feedforward0": self._theta0[2].tolist(),
-            "q_k": self.q_k.tolist(),
-            "q_d": self.q_d.tolist(),
-            "q_v": self.q_v.tolist(),
+            "rate_k": self.rate_k.tolist(),
+            "rate_d": self.rate_d.tolist(),
+            "rate_v": self.rate_v.tolist(),
             "inertia_normalised": self.inertia_normalised,
             "forgetting": self.forgetting,
             "forgetting_a": self.forgetting_a,

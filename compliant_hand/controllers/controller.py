@@ -1,17 +1,20 @@
 """The controller interface shared by the adaptive controller and both baselines.
 
 Every controller maps a joint state and a joint target to a torque through the same
-pipeline, implemented once here so that the comparison between controllers is fair:
+pipeline, implemented once here (:meth:`Controller.compute`) so that the comparison
+between controllers is fair:
 
 1. ``dt`` and the state are validated (a non-finite ``q`` or ``v`` raises
-   :class:`~compliant_hand.exceptions.InvalidStateError`; no torque is produced).
+   :class:`~compliant_hand.exceptions.InvalidStateError`; no torque is produced), and the
+   hand model is updated at ``(q, v)`` (unless the caller already did, ``model_updated``).
 2. :class:`~compliant_hand.controllers.safety.TargetFilter` turns the raw ``q_des``
-   (possibly NaN, out of limits, jumping) into a safe target.
-3. ``e = q − q_d``, ``ė = q̇ − q̇_d`` (``q̇_d = 0`` unless given), ``ε = ė + π e``.
-4. The subclass supplies the per-joint stiffness ``K_s``, damping ``K_d`` and
-   feedforward ``v`` (:meth:`Controller._gains`), and the base computes
-   ``τ = τ_model − K_s e − K_d ė − v`` with the selected model term.
-5. ``τ`` is saturated at the effort limits (saturations are counted).
+   (possibly NaN, out of limits, jumping) into a safe target ``q_target``.
+3. ``e = q − q_target``, ``ė = q̇ − v_des`` (``v_des = 0`` unless given), ``ε = ė + π e``.
+4. The model term ``τ_model`` (:mod:`~compliant_hand.controllers.model_terms`).
+5. :meth:`Controller.advance` steps the controller's state (phase, adaptation), then
+   :meth:`Controller.gains` reads the per-joint stiffness ``K_s``, damping ``K_d`` and
+   feedforward ``v``; ``τ = τ_model − K_s e − K_d ė − v``.
+6. ``τ`` is saturated at the effort limits (saturations are counted).
 
 The tracking cost ``J_e = ½ εᵀ M(q) ε`` [J] is computed and returned every step.
 """
@@ -25,19 +28,26 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers.model_terms import (
+    BUILTIN_TERM_TYPES,
+    MODEL_TERMS,
+    ModelTerm,
+    resolve_model_term,
+)
 from compliant_hand.controllers.safety import TargetFilter, per_joint
-from compliant_hand.exceptions import InvalidParameterError, InvalidStateError, UnknownNameError
-from compliant_hand.hand_model import HandModel
+from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
+from compliant_hand.hand_model import HandModel, check_vector
 
-TAU_MODELS = ("none", "gravity", "reference_dynamics")
+#: The registered model-term names (a live view of :data:`MODEL_TERMS`' keys).
+TAU_MODELS = MODEL_TERMS.keys()
 DEFAULT_CONTROL_DT = 0.001  # [s]: the rate every project plant runs at, used to derive default gains
 
 
 class ControlOutput(NamedTuple):
     """Result of one :meth:`Controller.compute` call (arrays are (nv,), Pinocchio order).
 
-    Arrays are owned by the caller, except that constant gains of the baselines are shared
-    read-only arrays.
+    Arrays are owned by the caller, except that constant gains of the baselines and the
+    zero model term of ``"none"`` are shared read-only arrays.
 
     Attributes:
         tau: joint torque to apply, saturated at the effort limits [N m].
@@ -46,7 +56,7 @@ class ControlOutput(NamedTuple):
         feedforward: the seed's feedforward v (enters as ``−v``) [N m].
         cost: tracking cost J_e = ½ εᵀ M(q) ε [J].
         tau_model: the model term τ_model (zeros for ``"none"``) [N m].
-        q_des: the filtered target that was tracked [rad].
+        q_des: the filtered target ``q_target`` that was tracked [rad].
         saturated: which joints were clipped at the effort limit (bool).
         tau_unsaturated: the torque before saturation [N m].
     """
@@ -62,12 +72,26 @@ class ControlOutput(NamedTuple):
     tau_unsaturated: np.ndarray
 
 
+class Gains(NamedTuple):
+    """The current gains of a controller, as returned by :meth:`Controller.gains` ((nv,) each).
+
+    Attributes:
+        stiffness: diagonal of K_s [N m/rad].
+        damping: diagonal of K_d [N m s/rad].
+        feedforward: v, entering the torque as ``−v`` [N m].
+    """
+
+    stiffness: np.ndarray
+    damping: np.ndarray
+    feedforward: np.ndarray
+
+
 def inertia_diagonal(hand: HandModel) -> np.ndarray:
     """Largest diagonal of M(q) over a fixed set of configurations (nv,) [kg m²].
 
     The set is the neutral pose, both joint-limit corners and their midpoint (finite limits
     only), so gains derived from it are sized for the heaviest pose each joint sees.
-    Armature is included (it is part of Pinocchio's M).
+    Armature is included (it is part of Pinocchio's M). The hand's state is restored.
     """
     lo, hi = hand.lower, hand.upper
     lo = np.where(np.isfinite(lo), lo, 0.0)
@@ -84,24 +108,69 @@ def inertia_diagonal(hand: HandModel) -> np.ndarray:
 def pd_gains(
     m: np.ndarray, bandwidth_hz: float | np.ndarray, damping_ratio: float = 1.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-joint PD gains for a decoupled second-order servo of inertia ``m``.
+    """Per-joint PD gains for a decoupled second-order servo of inertia ``m`` [kg m²].
 
-    ``ω = 2π·bandwidth``, ``K = m ω²`` [N m/rad], ``D = 2 ζ ω m`` [N m s/rad]: each joint
-    alone behaves as ``m ë + D ė + K e = 0`` with natural frequency ω and damping ratio ζ.
+    ``ω = 2π·bandwidth`` [rad/s], ``K = m ω²`` [N m/rad], ``D = 2 ζ ω m`` [N m s/rad]: each
+    joint alone behaves as ``m ë + D ė + K e = 0`` with natural frequency ω and damping
+    ratio ζ.
     """
     w = 2.0 * math.pi * np.asarray(bandwidth_hz, dtype=float)
     return m * w * w, 2.0 * damping_ratio * w * m
 
 
+def _holds(held: np.ndarray, given: npt.ArrayLike) -> bool:
+    """Whether ``given`` is ``held`` or has the same shape and values (cheap)."""
+    if given is held:
+        return True
+    if type(given) is not np.ndarray:
+        try:
+            given = np.asarray(given, dtype=np.float64)
+        except (TypeError, ValueError):
+            return False
+    return given.shape == held.shape and bool((given == held).all())
+
+
 class Controller(ABC):
     """Base class: state in, saturated torque out (see the module docstring for the pipeline).
 
+    **Writing a controller.** Subclass, give it a ``name`` and implement two public hooks:
+
+    * :meth:`gains` → :class:`Gains` ``(K_s, K_d, v)``: a *pure read* of the current gains,
+      callable any number of times without changing anything;
+    * :meth:`advance` ``(e, e_dot, eps, dt, M)``: the explicit state step, called once per
+      :meth:`compute` before :meth:`gains` (default: nothing, for constant gains).
+
+    Optionally override ``_reset()`` (clear the state; called by :meth:`reset`) and
+    ``_params()`` (extra entries of :meth:`params`). For example, impedance with an
+    integral term in the feedforward, ``v = ∫ k_i e dt``::
+
+        class IntegralImpedance(Controller):
+            name = "integral"
+
+            def __init__(self, hand, *, stiffness=1.0, damping=0.05, k_i=0.5, **kwargs):
+                super().__init__(hand, **kwargs)
+                self.k = per_joint(stiffness, self.nv, "stiffness")   # [N m/rad]
+                self.d = per_joint(damping, self.nv, "damping")       # [N m s/rad]
+                self.k_i = float(k_i)                                 # [N m/(rad s)]
+                self._reset()
+
+            def _reset(self):
+                self.integral = np.zeros(self.nv)                     # [N m]
+
+            def advance(self, e, e_dot, eps, dt, M):
+                self.integral += self.k_i * e * dt
+
+            def gains(self):
+                return Gains(self.k, self.d, self.integral.copy())
+
     Args:
         hand: the :class:`HandModel` (Pinocchio) of the controlled hand. The controller
-            calls ``hand.update(q, v)`` every step.
-        tau_model: model term added to the command: ``"none"`` (0), ``"gravity"`` (g(q),
-            Pinocchio), ``"reference_dynamics"`` (``M(q) q̈_r + C(q, q̇) q̇_r + g(q)`` with
-            ``q̇_r = q̇_d − π e``, ``q̈_r = q̈_d − π ė``; Slotine–Li as in Yang et al. 2011).
+            calls ``hand.update(q, v)`` every step (see :meth:`compute`).
+        tau_model: the model term τ_model [N m]: a name registered in
+            :data:`~compliant_hand.controllers.model_terms.MODEL_TERMS` (``"none"``,
+            ``"gravity"``, ``"reference_dynamics"``, or one added with
+            :func:`~compliant_hand.controllers.model_terms.register_model_term`) or a
+            :class:`~compliant_hand.controllers.model_terms.ModelTerm` object.
         pi: sliding-error gain π in ``ε = ė + π e`` [1/s] (scalar or (nv,)); used for
             J_e and the reference dynamics (and the adaptation of the adaptive controller).
         effort_limit: torque saturation per joint [N m] (scalar or (nv,)); default the
@@ -110,6 +179,10 @@ class Controller(ABC):
             default the model's velocity limits; ``inf`` disables it.
         clip_targets: clip targets to the model's joint limits (default True).
         stale_after: target watchdog timeout [s] (``None`` disables it).
+
+    Raises:
+        UnknownNameError: ``tau_model`` is not a registered name nor a term object.
+        InvalidParameterError: a parameter out of range.
     """
 
     name: ClassVar[str] = "controller"
@@ -118,7 +191,7 @@ class Controller(ABC):
         self,
         hand: HandModel,
         *,
-        tau_model: str = "gravity",
+        tau_model: str | ModelTerm = "gravity",
         pi: float | npt.ArrayLike = 10.0,
         effort_limit: float | npt.ArrayLike | None = None,
         max_target_velocity: float | npt.ArrayLike | None = None,
@@ -127,11 +200,10 @@ class Controller(ABC):
     ):
         if not isinstance(hand, HandModel):
             raise InvalidParameterError(f"hand must be a HandModel, got {type(hand).__name__}")
-        if tau_model not in TAU_MODELS:
-            raise UnknownNameError("tau_model", tau_model, TAU_MODELS)
+        self.tau_model, self.model_term = resolve_model_term(tau_model)
+        self._check_term = type(self.model_term) not in BUILTIN_TERM_TYPES
         self.hand = hand
         nv = self.nv = hand.nv
-        self.tau_model = tau_model
         self.pi = per_joint(pi, nv, "pi")
         if not (self.pi > 0).all():
             raise InvalidParameterError(f"pi must be > 0 [1/s], got {self.pi.tolist()}")
@@ -154,6 +226,7 @@ class Controller(ABC):
         self._neg_limit = -self.effort_limit
         self._zeros = np.zeros(nv)
         self._zeros.setflags(write=False)
+        self._shape = (nv,)
         self._started = False
         self.saturation_count = 0  # joint entries saturated since reset
         self.saturated_steps = 0  # steps with at least one saturated joint
@@ -166,8 +239,6 @@ class Controller(ABC):
         Resets the target filter (which then holds ``q0``), the saturation counters and the
         subclass state (phase and adaptation of the adaptive controller).
         """
-        from compliant_hand.hand_model import check_vector
-
         q0 = self.hand.neutral() if q0 is None else check_vector(q0, self.nv, "q0")
         self.target_filter.reset(q0)
         self.saturation_count = 0
@@ -186,55 +257,72 @@ class Controller(ABC):
         *,
         a_des: npt.ArrayLike | None = None,
         fresh: bool | None = None,
+        model_updated: bool = False,
     ) -> ControlOutput:
-        """One control step.
+        """One control step (the pipeline of the module docstring).
+
+        By default ``compute`` calls ``hand.update(q, v)`` itself, so any number of
+        controllers (or other code) may share one :class:`HandModel`: each step recomputes
+        the dynamics at its own state. A loop that has just called ``hand.update(q, v)``
+        for its own use may pass ``model_updated=True`` to skip the second update (CRBA and
+        gravity); ``compute`` then uses ``hand.q``/``hand.v`` and first checks that ``q``
+        and ``v`` are those arrays or equal to them, so a hand updated elsewhere in between
+        (e.g. by another controller sharing it) raises instead of being used silently.
 
         Args:
             q: joint positions (nv,) [rad] (finite).
             v: joint velocities (nv,) [rad/s] (finite).
             q_des: target (nv,) [rad]; NaN/inf entries are rejected by the target filter.
             dt: time since the previous call [s] (> 0); integrates phase and adaptation.
-            v_des: desired velocity q̇_d (nv,) [rad/s], default 0 (the seed's choice).
-            a_des: desired acceleration q̈_d (nv,) [rad/s²] for ``"reference_dynamics"``,
-                default 0.
+            v_des: desired velocity (nv,) [rad/s], default 0 (the seed's choice).
+            a_des: desired acceleration (nv,) [rad/s²] for the model term (used by
+                ``"reference_dynamics"``), default 0.
             fresh: whether ``q_des`` is a new target for the staleness watchdog
                 (default: it is when it differs from the previous one).
+            model_updated: the caller has already called ``hand.update(q, v)`` with these
+                ``q`` and ``v`` (default False: ``compute`` updates the hand).
 
         Returns:
             :class:`ControlOutput` with a finite torque within the effort limits.
 
         Raises:
-            InvalidStateError: non-finite or wrongly sized ``q``, ``v`` or ``q_des``.
+            InvalidStateError: non-finite or wrongly sized ``q``, ``v``, ``q_des`` or
+                ``a_des``; with ``model_updated``, a hand that does not hold ``(q, v)``.
             InvalidParameterError: ``dt`` not finite and > 0.
         """
         if not (0.0 < dt < math.inf):  # also rejects NaN
             raise InvalidParameterError(f"dt must be finite and > 0 [s], got {dt!r}")
         hand = self.hand
-        hand.update(q, v)
+        if model_updated:
+            if not (_holds(hand.q, q) and _holds(hand.v, v)):
+                raise InvalidStateError(
+                    "compute(model_updated=True): the hand model does not hold this q and v; "
+                    "call hand.update(q, v) first, or leave model_updated=False"
+                )
+        else:
+            hand.update(q, v)
         q = hand.q
         v = hand.v
+        M = hand.mass_matrix(copy=False)  # raises if the model changed since the update
+        if a_des is not None:
+            a_des = check_vector(a_des, self.nv, "a_des")
         if not self._started:
             self.reset(q)
         flt = self.target_filter
-        q_d = flt.filter(q_des, dt, fresh)
-        e = q - q_d
-        v_d = flt.filter_velocity(v_des)
+        q_target = flt.filter(q_des, dt, fresh)
+        e = q - q_target
+        v_d = None if v_des is None else flt.filter_velocity(v_des)
         e_dot = v if v_d is None else v - v_d
         eps = e_dot + self.pi * e
-        M = hand.mass_matrix(copy=False)
         cost = 0.5 * float(eps @ M @ eps)
-        tm = self.tau_model
-        if tm == "gravity":
-            tau_m = hand.gravity()
-        elif tm == "none":
-            tau_m = self._zeros
-        else:
-            qr_dot = -self.pi * e if v_d is None else v_d - self.pi * e
-            qr_ddot = -self.pi * e_dot
-            if a_des is not None:
-                qr_ddot = qr_ddot + self._check_a_des(a_des)
-            tau_m = M @ qr_ddot + hand.coriolis(copy=False) @ qr_dot + hand.gravity(copy=False)
-        K, D, ff = self._gains(e, e_dot, eps, dt, M)
+        tau_m = self.model_term(hand, M, e, e_dot, v_d, a_des, self.pi)
+        if self._check_term and (type(tau_m) is not np.ndarray or tau_m.shape != self._shape):
+            raise InvalidStateError(
+                f"model term {self.tau_model!r} must return an array of shape {self._shape}, "
+                f"got {type(tau_m).__name__} {getattr(tau_m, 'shape', '')}"
+            )
+        self.advance(e, e_dot, eps, dt, M)
+        K, D, ff = self.gains()
         raw = tau_m - ff
         raw -= K * e
         raw -= D * e_dot
@@ -248,7 +336,7 @@ class Controller(ABC):
         if sat.any():
             self.saturation_count += int(np.count_nonzero(sat))
             self.saturated_steps += 1
-        return ControlOutput(tau, K, D, ff, cost, tau_m, q_d, sat, raw)
+        return ControlOutput(tau, K, D, ff, cost, tau_m, q_target, sat, raw)
 
     def counters(self) -> dict[str, int]:
         """Target-filter counters plus ``saturated`` (joint entries) and ``saturated_steps``."""
@@ -271,23 +359,35 @@ class Controller(ABC):
         return p
 
     # ------------------------------------------------------------------ subclass hooks
-    @abstractmethod
-    def _gains(
+    def advance(  # noqa: B027 - optional hook, no-op for constant gains
         self, e: np.ndarray, e_dot: np.ndarray, eps: np.ndarray, dt: float, M: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Stiffness, damping (diagonals) and feedforward for this step, each (nv,)."""
+    ) -> None:
+        """Step the controller's state by ``dt`` [s] (phase, adaptation, ramps); default none.
+
+        Called once per :meth:`compute`, after the target filter and before :meth:`gains`.
+
+        Args:
+            e: ``q − q_target`` (nv,) [rad].
+            e_dot: ``q̇ − v_des`` (nv,) [rad/s].
+            eps: sliding error ``ε = ė + π e`` (nv,) [rad/s].
+            dt: time step [s] (> 0).
+            M: M(q) at the measured state (nv, nv) [kg m²]; read only.
+        """
+
+    @abstractmethod
+    def gains(self) -> Gains:
+        """The current gains ``(K_s [N m/rad], K_d [N m s/rad], v [N m])``, each (nv,).
+
+        A pure read: calling it changes nothing. The arrays may be shared read-only arrays
+        (constant gains); do not modify them.
+        """
 
     def _reset(self) -> None:  # noqa: B027 - optional hook
         """Reset subclass state (called by :meth:`reset`)."""
 
-    @abstractmethod
     def _params(self) -> dict:
-        """Subclass parameters for :meth:`params`."""
-
-    def _check_a_des(self, a_des: npt.ArrayLike) -> np.ndarray:
-        from compliant_hand.hand_model import check_vector
-
-        return check_vector(a_des, self.nv, "a_des")
+        """Subclass parameters for :meth:`params` (default none)."""
+        return {}
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(hand={self.hand.name!r}, tau_model={self.tau_model!r})"

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from compliant_hand.controllers.controller import Controller, inertia_diagonal, pd_gains, per_joint
+from compliant_hand.controllers.controller import Controller, Gains, inertia_diagonal, pd_gains, per_joint
+from compliant_hand.controllers.model_terms import ModelTerm
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model import HandModel
 
@@ -16,12 +17,12 @@ DEFAULT_IMPEDANCE_BANDWIDTH_HZ = 5.0
 def default_impedance_gains(
     hand: HandModel, bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ, damping_ratio: float = 1.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Compliant default gains: ``K = m ω²``, ``D = 2 ζ ω m`` with m the largest M_ii.
+    """Compliant default gains (K [N m/rad], D [N m s/rad]), each (nv,).
 
-    For the Shadow hand at 5 Hz a distal phalanx (m ≈ 2.0e-4 kg m², armature included)
-    gets K ≈ 0.20 N m/rad and D ≈ 0.013 N m s/rad: ``D·dt/m ≈ 0.06`` and ``ω·dt ≈ 0.03``
-    at 1 kHz, far inside the explicit-control stability region; a 1 rad error asks for
-    0.2 N m, a tenth of the 2 N m effort limit (compliant by design).
+    ``K = m ω²``, ``D = 2 ζ ω m`` with ``ω = 2π·bandwidth_hz`` [rad/s] and m the largest
+    M_ii per joint [kg m²] (:func:`~compliant_hand.controllers.controller.inertia_diagonal`,
+    armature included). An explicit loop of period dt is stable for ``ω·dt`` and ``D·dt/m``
+    well below 2; the values for the Shadow hand are in docs/controllers.md.
     """
     return pd_gains(inertia_diagonal(hand), bandwidth_hz, damping_ratio)
 
@@ -29,15 +30,16 @@ def default_impedance_gains(
 class FixedImpedanceController(Controller):
     """Constant-gain impedance control, the seed's condition (b).
 
-    ``τ = τ_model − K_s e − K_d ė``, ``e = q − q_d``, ``ė = q̇ − q̇_d``, saturated at the
-    effort limits (the shared :class:`Controller` pipeline).
+    ``τ = τ_model − K_s e − K_d ė``, ``e = q − q_target``, ``ė = q̇ − v_des``, saturated at
+    the effort limits (the shared :class:`Controller` pipeline).
 
     Args:
         hand: the hand model.
         stiffness: K_s diagonal [N m/rad], scalar or (nv,); default
-            :func:`default_impedance_gains` (5 Hz, critically damped, per joint from M(q)).
+            :func:`default_impedance_gains` at ``bandwidth_hz`` (critically damped).
         damping: K_d diagonal [N m s/rad], scalar or (nv,); default as above.
-        tau_model: ``"none"`` | ``"gravity"`` | ``"reference_dynamics"`` (default gravity).
+        bandwidth_hz: bandwidth of the default gains [Hz] (default 5).
+        tau_model: a model-term name or object (default ``"gravity"``; see :class:`Controller`).
         **kwargs: the shared options of :class:`Controller` (``pi`` [1/s],
             ``effort_limit`` [N m], ``max_target_velocity`` [rad/s], ``clip_targets``,
             ``stale_after`` [s]).
@@ -52,7 +54,7 @@ class FixedImpedanceController(Controller):
         stiffness: float | npt.ArrayLike | None = None,
         damping: float | npt.ArrayLike | None = None,
         bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
-        tau_model: str = "gravity",
+        tau_model: str | ModelTerm = "gravity",
         **kwargs,
     ):
         super().__init__(hand, tau_model=tau_model, **kwargs)
@@ -63,12 +65,14 @@ class FixedImpedanceController(Controller):
             k0, d0 = default_impedance_gains(hand, self.bandwidth_hz)
         self.stiffness = per_joint(k0 if stiffness is None else stiffness, self.nv, "stiffness")
         self.damping = per_joint(d0 if damping is None else damping, self.nv, "damping")
-        self._zero_ff = np.zeros(self.nv)
-        for arr in (self.stiffness, self.damping, self._zero_ff):
+        zero_ff = np.zeros(self.nv)
+        for arr in (self.stiffness, self.damping, zero_ff):
             arr.setflags(write=False)  # shared with every ControlOutput
+        self._constant_gains = Gains(self.stiffness, self.damping, zero_ff)
 
-    def _gains(self, e, e_dot, eps, dt, M):
-        return self.stiffness, self.damping, self._zero_ff
+    def gains(self) -> Gains:
+        """The constant gains (K_s [N m/rad], K_d [N m s/rad], v = 0 [N m]), read-only arrays."""
+        return self._constant_gains
 
     def _params(self) -> dict:
         return {

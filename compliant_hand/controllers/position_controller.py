@@ -8,14 +8,16 @@ import numpy.typing as npt
 from compliant_hand.controllers.controller import (
     DEFAULT_CONTROL_DT,
     Controller,
+    Gains,
     inertia_diagonal,
     pd_gains,
     per_joint,
 )
+from compliant_hand.controllers.model_terms import ModelTerm
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model import HandModel
 
-#: Default servo bandwidth [Hz]: ω = 2π·20 ≈ 126 rad/s, ω·dt ≈ 0.13 at 1 kHz.
+#: Default servo bandwidth [Hz] (ω = 2π·20 rad/s).
 DEFAULT_POSITION_BANDWIDTH_HZ = 20.0
 
 
@@ -26,15 +28,11 @@ class PositionController(Controller):
     ``ω = 2π·bandwidth_hz`` and m the largest diagonal entry of M(q) per joint
     (:func:`~compliant_hand.controllers.controller.inertia_diagonal`).
 
-    Why a torque-level PD rather than MuJoCo position actuators: the torque then passes
-    through exactly the same target filter and effort saturation as the two impedance
-    controllers (a fair comparison, one actuator model for all three), the same object
-    can drive a real torque-controlled hand, and the servo's stiffness is an explicit,
-    stated number. The default 20 Hz (K_p ≈ 3.2 N m/rad on a distal phalanx, 16× the
-    impedance default) is as stiff as an explicit 1 kHz loop tolerates with margin:
-    ``ω·dt ≈ 0.13`` and ``K_v·dt/m ≈ 0.25`` (M's coupling raises the largest eigenvalue
-    of M⁻¹K_p to about 2 ω², still ``√2·ω·dt ≈ 0.18``). A real servo has no model, so
-    ``tau_model`` defaults to ``"none"``; its stiffness keeps gravity sag small.
+    The torque passes through the same target filter and effort saturation as the two
+    impedance controllers (one actuator model for all three), and the same object can
+    drive a real torque-controlled hand. A real servo has no model, so ``tau_model``
+    defaults to ``"none"``. Construction refuses ``ω·control_dt > 0.5`` for the default
+    gains. Why 20 Hz, with the Shadow hand's numbers: docs/controllers.md.
 
     Args:
         hand: the hand model.
@@ -43,9 +41,9 @@ class PositionController(Controller):
         damping_ratio: ζ (dimensionless), default 1 (critically damped).
         kp: explicit stiffness [N m/rad] (scalar or (nv,)).
         kv: explicit damping [N m s/rad] (scalar or (nv,)).
-        control_dt: the control period the gains are checked against [s]; a warning-free
-            check raises if ``ω·dt > 0.5`` (unstable or nearly so).
-        tau_model: default ``"none"``.
+        control_dt: the control period the gains are checked against [s] (default 1 ms);
+            raises if ``ω·dt > 0.5`` (unstable or nearly so).
+        tau_model: a model-term name or object (default ``"none"``; see :class:`Controller`).
         **kwargs: the shared :class:`Controller` options.
     """
 
@@ -60,7 +58,7 @@ class PositionController(Controller):
         kp: float | npt.ArrayLike | None = None,
         kv: float | npt.ArrayLike | None = None,
         control_dt: float = DEFAULT_CONTROL_DT,
-        tau_model: str = "none",
+        tau_model: str | ModelTerm = "none",
         **kwargs,
     ):
         super().__init__(hand, tau_model=tau_model, **kwargs)
@@ -79,12 +77,14 @@ class PositionController(Controller):
         k, d = pd_gains(inertia_diagonal(hand), bw, self.damping_ratio)
         self.kp = per_joint(k if kp is None else kp, self.nv, "kp")
         self.kv = per_joint(d if kv is None else kv, self.nv, "kv")
-        self._zero_ff = np.zeros(self.nv)
-        for arr in (self.kp, self.kv, self._zero_ff):
+        zero_ff = np.zeros(self.nv)
+        for arr in (self.kp, self.kv, zero_ff):
             arr.setflags(write=False)  # shared with every ControlOutput
+        self._constant_gains = Gains(self.kp, self.kv, zero_ff)
 
-    def _gains(self, e, e_dot, eps, dt, M):
-        return self.kp, self.kv, self._zero_ff
+    def gains(self) -> Gains:
+        """The constant gains (K_p [N m/rad], K_v [N m s/rad], v = 0 [N m]), read-only arrays."""
+        return self._constant_gains
 
     def _params(self) -> dict:
         return {

@@ -3,6 +3,9 @@
 Example:
     >>> ctrl = make_controller("adaptive", hand, preset="seed_exact")
     >>> ctrl = from_config("fixed", hand, {"tau_model": "none", "stiffness": 0.5})
+
+Every unknown name (controller, parameter, preset, tau_model, config file) raises
+:class:`~compliant_hand.exceptions.UnknownNameError`, whose message lists the valid names.
 """
 
 from __future__ import annotations
@@ -14,13 +17,27 @@ from typing import Any
 
 import yaml
 
-from compliant_hand.controllers.adaptive_impedance_controller import AdaptiveImpedanceController
+from compliant_hand.assets import tasks_dir
+from compliant_hand.controllers.adaptive_impedance_controller import (
+    PRESETS,
+    AdaptiveImpedanceController,
+    preset_parameters,
+)
 from compliant_hand.controllers.controller import Controller
 from compliant_hand.controllers.fixed_impedance_controller import FixedImpedanceController
 from compliant_hand.controllers.position_controller import PositionController
-from compliant_hand.assets import tasks_dir
 from compliant_hand.exceptions import InvalidParameterError, UnknownNameError
 from compliant_hand.hand_model import HandModel
+
+__all__ = [
+    "CONTROLLERS",
+    "PRESETS",
+    "SHARED_KEYS",
+    "allowed_parameters",
+    "controller_config",
+    "from_config",
+    "make_controller",
+]
 
 #: name → controller class.
 CONTROLLERS: dict[str, type[Controller]] = {
@@ -29,27 +46,16 @@ CONTROLLERS: dict[str, type[Controller]] = {
     "position": PositionController,
 }
 
-#: Presets of the adaptive controller (parameter overrides on top of the constructor's
-#: defaults). ``"default"`` is what we ship (= the constructor defaults, see the class
-#: docstring for why); ``"seed_exact"`` is the paper; ``"seed_gravity"`` is the paper's
-#: laws on top of gravity compensation (an ablation).
-PRESETS: dict[str, dict[str, Any]] = {
-    "default": {},
-    "seed_exact": {
-        "forgetting": False,
-        "bounds": False,
-        "tau_model": "none",
-        "inertia_normalised": False,
-        "tau_s": 1.0,
-    },
-    "seed_gravity": {"forgetting": False, "bounds": False, "tau_model": "gravity"},
-}
-
+#: Keyword options every controller accepts (those of :class:`Controller`).
 SHARED_KEYS = ("tau_model", "pi", "effort_limit", "max_target_velocity", "clip_targets", "stale_after")
 
 
 def allowed_parameters(name: str) -> list[str]:
-    """Keyword parameters accepted by controller ``name`` (plus ``"preset"`` for the adaptive one)."""
+    """Keyword parameters accepted by controller ``name`` (plus ``"preset"`` for the adaptive one).
+
+    Raises:
+        UnknownNameError: unknown controller name.
+    """
     cls = _lookup(name)
     keys = [
         p.name
@@ -76,29 +82,30 @@ def make_controller(name: str, hand: HandModel, **params: Any) -> Controller:
     arguments override it.
 
     Raises:
-        UnknownNameError: unknown controller or preset name (the message lists the valid ones).
-        InvalidParameterError: a parameter the controller does not accept.
+        UnknownNameError: unknown controller, parameter, preset or tau_model name (the
+            message lists the valid ones).
+        InvalidParameterError: a parameter value out of range.
     """
     cls = _lookup(name)
     allowed = allowed_parameters(name)
     unknown = [k for k in params if k not in allowed]
     if unknown:
-        raise InvalidParameterError(
-            f"unknown parameter {unknown[0]!r} for controller {name!r}; allowed: {', '.join(allowed)}"
-        )
+        raise UnknownNameError(f"{name} controller parameter", unknown[0], allowed)
     preset = params.pop("preset", None)
     if preset is not None:
-        if preset not in PRESETS:
-            raise UnknownNameError("preset", str(preset), list(PRESETS))
-        params = {**PRESETS[preset], **params}
+        params = {**preset_parameters(preset), **params}
     return cls(hand, **params)
 
 
 def from_config(name: str, hand: HandModel, mapping: Mapping[str, Any] | None) -> Controller:
     """Build controller ``name`` from a configuration mapping (e.g. a YAML section).
 
-    Lists are accepted for per-joint parameters. Unknown keys are rejected with a
-    message naming the key and the allowed ones.
+    Lists are accepted for per-joint parameters. Unknown keys raise
+    :class:`UnknownNameError` naming the key and the allowed ones.
+
+    Raises:
+        InvalidParameterError: ``mapping`` is not a mapping with string keys, or a value
+            is out of range.
     """
     if mapping is None:
         mapping = {}
@@ -116,12 +123,17 @@ def controller_config(name: str, config_dir: Path | None = None) -> dict:
     """Parameters of controller ``name`` from ``tasks/controllers/NAME.yaml`` (safe YAML).
 
     These are the settings the task campaigns run each controller with (from the
-    documented gain sweep). Raises :class:`UnknownNameError` for a name without a file.
+    documented gain sweep). ``config_dir`` replaces ``tasks/controllers``.
+
+    Raises:
+        UnknownNameError: no ``NAME.yaml`` in the folder (the message lists those there).
+        InvalidParameterError: the file is not YAML or not a mapping.
     """
-    path = (config_dir or tasks_dir() / "controllers") / f"{name}.yaml"
-    if not path.is_file():
-        known = sorted(p.stem for p in path.parent.glob("*.yaml")) or list(CONTROLLERS)
-        raise UnknownNameError("controller", str(name), known)
+    folder = Path(config_dir) if config_dir is not None else tasks_dir() / "controllers"
+    known = sorted(p.stem for p in folder.glob("*.yaml"))
+    if not isinstance(name, str) or name not in known:  # also keeps the path inside the folder
+        raise UnknownNameError("controller", str(name), known or list(CONTROLLERS))
+    path = folder / f"{name}.yaml"
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:

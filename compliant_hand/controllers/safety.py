@@ -107,6 +107,7 @@ class TargetFilter:
         self._target: np.ndarray | None = None
         self._step_dt: float | None = None
         self._zeros = np.zeros(self.nv)
+        self._finite = np.empty(self.nv, dtype=bool)  # scratch for the finiteness test
         self.reset()
 
     def reset(self, q0: npt.ArrayLike | None = None) -> None:
@@ -148,7 +149,7 @@ class TargetFilter:
         raw = self._numeric(q_des, "q_des")
         c = self._counts
         c["steps"] += 1
-        all_finite = bool(np.isfinite(raw).all())
+        all_finite = np.count_nonzero(np.isfinite(raw, out=self._finite)) == self.nv
         if self._valid is None:  # first target without reset: start from the limits' midpoint (or 0)
             mid = 0.5 * (self.lower + self.upper)
             self._valid = np.clip(np.where(np.isfinite(mid), mid, 0.0), self.lower, self.upper)
