@@ -10,17 +10,9 @@ import pytest
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.faults import FAULTS, fault_joint, proximal_flexion_joint
 from compliant_hand.hand_model import HandModel
-from compliant_hand.scenarios import make_task
+from compliant_hand.scenarios import ALL_TASKS, make_task
 
-SHADOW_TASKS = [
-    "grasp_cube",
-    "grasp_cylinder",
-    "grasp_can",
-    "grasp_ball",
-    "open_door",
-    "turn_cap",
-    "touch_mouse",
-]
+SHADOW_TASKS = list(ALL_TASKS)
 
 
 @pytest.mark.parametrize("name", SHADOW_TASKS)
