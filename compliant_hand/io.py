@@ -10,10 +10,14 @@ import io
 import json
 import os
 import tempfile
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from compliant_hand.exceptions import CompliantHandError
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -67,10 +71,50 @@ def atomic_save_npz(path: str | Path, compress: bool = True, **arrays: np.ndarra
     return atomic_write_bytes(path, buffer.getvalue())
 
 
+class DataFileError(CompliantHandError, ValueError):
+    """A data file (``.npz``) is missing, truncated or not what it should be; the message names it."""
+
+
+_ZIP_MAGIC = b"PK\x03\x04"
+_NPY_MAGIC = b"\x93NUMPY"
+
+
 def load_npz(path: str | Path) -> dict[str, np.ndarray]:
-    """Load an ``.npz`` written by :func:`atomic_save_npz` (``allow_pickle=False``)."""
-    with np.load(path, allow_pickle=False) as archive:
-        return {k: archive[k] for k in archive.files}
+    """Load an ``.npz`` written by :func:`atomic_save_npz` (``allow_pickle=False``).
+
+    Raises:
+        DataFileError: the file is missing, is a folder, is not an ``.npz`` archive (text,
+            ``.npy``, empty), is truncated, or holds object arrays (refused, never unpickled).
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as handle:
+            magic = handle.read(len(_NPY_MAGIC))
+    except FileNotFoundError:
+        raise DataFileError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise DataFileError(f"{path} is a folder, not an .npz file") from None
+    except OSError as exc:
+        raise DataFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not magic:
+        raise DataFileError(f"{path} is empty, not an .npz archive")
+    if magic.startswith(_NPY_MAGIC):
+        raise DataFileError(f"{path} is a single .npy array, not an .npz archive")
+    if not magic.startswith(_ZIP_MAGIC):
+        raise DataFileError(f"{path} is not an .npz archive (it does not start like a zip file)")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            return {k: archive[k] for k in archive.files}
+    except (zipfile.BadZipFile, EOFError, zlib.error) as exc:
+        raise DataFileError(f"{path} is truncated or corrupt ({exc})") from None
+    except ValueError as exc:
+        if "allow_pickle" in str(exc):
+            raise DataFileError(
+                f"{path} holds object arrays, which are refused (no pickle is loaded)"
+            ) from None
+        raise DataFileError(f"{path} is corrupt: {exc}") from None
+    except OSError as exc:
+        raise DataFileError(f"{path}: cannot read: {exc}") from None
 
 
 def _json_default(value: Any) -> Any:

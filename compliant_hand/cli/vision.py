@@ -6,11 +6,22 @@ import argparse
 import time
 from pathlib import Path
 
-from compliant_hand.cli.common import require_extra
+from compliant_hand.cli.common import at_least, out_dir, out_file, positive_int, require_extra
+from compliant_hand.exceptions import CompliantHandError
+
+#: The dataset splits (``compliant_hand.vision.dataset.SPLITS``).
+SPLITS = ("train", "val", "test")
+#: Training batch size (``compliant_hand.vision.train.BATCH``): the fewest training frames.
+BATCH = 64
+DEFAULT_EVAL_JSON = "out/teachnet_eval.json"
 
 
-def _needs_vision(func):
+def _needs_vision(func, check=None):
+    """``func`` after ``check(args)`` (input checks that need no torch) and the vision extra check."""
+
     def run(args: argparse.Namespace) -> int:
+        if check is not None:
+            check(args)
         require_extra("vision", f"teachnet {args.teachnet_command}")
         return func(args)
 
@@ -53,55 +64,154 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _eval(args: argparse.Namespace) -> int:
-    from compliant_hand.io import atomic_write_json, load_npz
-    from compliant_hand.vision.evaluate import evaluate_checkpoint, format_table
+def _test_set(path: str) -> dict:
+    """The arrays of a test-set ``.npz`` (``human`` uint8 images, ``joints``), checked."""
+    import numpy as np
 
+    from compliant_hand.io import load_npz
+
+    d = load_npz(path)
+    missing = [k for k in ("human", "joints") if k not in d]
+    if missing:
+        raise CompliantHandError(
+            f"{path} is not a TeachNet test set: no {' or '.join(missing)} array "
+            "(make one with compliant_hand.vision.dataset.export_testset, or pass a dataset folder)"
+        )
+    human, joints = d["human"], d["joints"]
+    if human.ndim != 3 or human.dtype != np.uint8 or joints.ndim != 2 or len(human) != len(joints):
+        raise CompliantHandError(
+            f"{path}: expected human (n, H, W) uint8 and joints (n, 22), got human {human.shape} "
+            f"{human.dtype} and joints {joints.shape}"
+        )
+    if len(joints) == 0:
+        raise CompliantHandError(f"{path}: the test set is empty")
+    return d
+
+
+def _check_train(args: argparse.Namespace) -> None:
+    """The dataset has a manifest and at least one batch of training frames (before torch loads)."""
+    import json
+
+    manifest = Path(args.data) / "manifest.json"
+    if not manifest.is_file():
+        raise CompliantHandError(
+            f"--data {args.data}: no manifest.json (make the data with `compliant-hand teachnet dataset`)"
+        )
+    try:
+        shards = json.loads(manifest.read_text())["shards"].values()
+        frames = sum(int(v["frames"]) for v in shards if v["split"] == "train")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise CompliantHandError(f"{manifest} is not a dataset manifest ({exc})") from None
+    if args.max_train is not None:
+        frames = min(frames, args.max_train)
+    if frames < BATCH:
+        raise CompliantHandError(
+            f"--data {args.data}: {frames} training frames, fewer than one batch ({BATCH}); "
+            "make more with `compliant-hand teachnet dataset --pairs N`"
+        )
+
+
+def _check_eval(args: argparse.Namespace) -> None:
+    """The test-set ``.npz`` and ``--split`` are checked before torch is imported."""
+    for option, path in (("--checkpoint", args.checkpoint), ("--baseline", args.baseline)):
+        if path is not None and not Path(path).is_file():
+            raise CompliantHandError(f"{option} {path}: no such file")
     if str(args.data).endswith(".npz"):
-        d = load_npz(args.data)
+        if args.split not in (None, "test"):
+            raise CompliantHandError(
+                f"--split {args.split}: an .npz is one test set without splits; pass a dataset folder"
+            )
+        args.test_set = _test_set(args.data)
+    elif not Path(args.data).is_dir():
+        raise CompliantHandError(f"--data {args.data}: neither a dataset folder nor a test-set .npz")
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from compliant_hand.io import atomic_write_json
+    from compliant_hand.vision.evaluate import evaluate_checkpoint, format_table
+    from compliant_hand.vision.teachnet import SHIPPED
+
+    checkpoint = args.checkpoint or str(SHIPPED)
+    if str(args.data).endswith(".npz"):
+        d = args.test_set
+        what = f"frames of {args.data}"
     else:
         from compliant_hand.vision.dataset import load_split
 
-        d = load_split(args.data, args.split)
-    results = {"model": evaluate_checkpoint(args.checkpoint, d["human"], d["joints"])}
+        split = args.split or "test"
+        d = load_split(args.data, split)
+        what = f"frames ({split} subjects of {args.data})"
+    results = {"model": evaluate_checkpoint(checkpoint, d["human"], d["joints"])}
     if args.baseline:
         results["baseline"] = evaluate_checkpoint(args.baseline, d["human"], d["joints"])
-    print(f"{len(d['joints'])} frames ({args.split} subjects of {args.data}); MAE [rad] per joint")
+    print(f"{len(d['joints'])} {what}; MAE [rad] per joint")
     print(format_table(results))
-    out = (
-        Path(args.json)
-        if args.json
-        else Path(args.checkpoint).with_name(Path(args.checkpoint).stem + "_eval.json")
-    )
-    atomic_write_json(out, {"data": str(args.data), "split": args.split, **results})
+    out = atomic_write_json(args.json, {"data": str(args.data), "split": args.split or "test", **results})
     print(f"wrote {out}")
     return 0
 
 
 def register(subparsers) -> None:
     """Add the ``teachnet`` subcommand (dataset / train / eval) to ``subparsers``."""
-    p = subparsers.add_parser("teachnet", help="TeachNet: synthetic data, training, evaluation")
-    sub = p.add_subparsers(dest="teachnet_command", required=True)
+    p = subparsers.add_parser(
+        "teachnet", help="TeachNet: synthetic data, training, evaluation (vision extra)"
+    )
+    sub = p.add_subparsers(dest="teachnet_command", required=True, metavar="COMMAND")
     d = sub.add_parser("dataset", help="generate paired human/robot depth data (resumable)")
-    d.add_argument("--pairs", type=int, required=True)
-    d.add_argument("--out", required=True)
-    d.add_argument("--workers", type=int, default=1)
-    d.add_argument("--per-subject", type=int, default=200, help="frames per subject (= per shard)")
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--pairs", type=positive_int, required=True, metavar="N", help="image pairs to generate")
+    d.add_argument(
+        "--out", type=out_dir, required=True, metavar="DIR", help="dataset folder (resumes if it exists)"
+    )
+    d.add_argument("--workers", type=positive_int, default=1, metavar="N", help="worker processes")
+    d.add_argument(
+        "--per-subject", type=positive_int, default=200, metavar="N", help="frames per subject (= per shard)"
+    )
+    d.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the subjects and poses")
     d.set_defaults(func=_needs_vision(_dataset))
     t = sub.add_parser("train", help="train TeachNet or the human-only baseline (resumable)")
-    t.add_argument("--data", required=True)
-    t.add_argument("--out", required=True)
-    t.add_argument("--epochs", type=int, default=10)
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--model", choices=("two_branch", "human_only"), default="two_branch")
-    t.add_argument("--threads", type=int, default=2)
-    t.add_argument("--max-train", type=int, default=None)
-    t.set_defaults(func=_needs_vision(_train))
+    t.add_argument("--data", required=True, metavar="DIR", help="dataset folder (from `teachnet dataset`)")
+    t.add_argument(
+        "--out", type=out_dir, required=True, metavar="DIR", help="run folder (resumes if it holds a run)"
+    )
+    t.add_argument(
+        "--epochs", type=positive_int, default=10, metavar="N", help="passes over the training set"
+    )
+    t.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the weights and the shuffling")
+    t.add_argument(
+        "--model",
+        choices=("two_branch", "human_only"),
+        default="two_branch",
+        help="two_branch = TeachNet (human + robot branch); human_only = the baseline",
+    )
+    t.add_argument(
+        "--threads", type=positive_int, default=2, metavar="N", help="torch CPU threads (at most 2)"
+    )
+    t.add_argument(
+        "--max-train",
+        type=at_least(BATCH, f"one batch of {BATCH} frames"),
+        default=None,
+        metavar="N",
+        help=f"use only the first N training frames, N >= {BATCH} (default: all)",
+    )
+    t.set_defaults(func=_needs_vision(_train, _check_train))
     e = sub.add_parser("eval", help="per-joint MAE and acc@0.1..0.4 on held-out subjects")
-    e.add_argument("--data", required=True, help="dataset folder or a test-set .npz")
-    e.add_argument("--checkpoint", required=True)
-    e.add_argument("--baseline", default=None)
-    e.add_argument("--split", default="test")
-    e.add_argument("--json", default=None)
-    e.set_defaults(func=_needs_vision(_eval))
+    e.add_argument("--data", required=True, metavar="PATH", help="dataset folder or a test-set .npz")
+    e.add_argument(
+        "--checkpoint",
+        default=None,
+        metavar="FILE",
+        help="TeachNet .safetensors checkpoint (default: the shipped weights, vision/weights/teachnet_small)",
+    )
+    e.add_argument(
+        "--baseline", default=None, metavar="FILE", help="a second checkpoint to compare (default: none)"
+    )
+    e.add_argument(
+        "--split",
+        choices=SPLITS,
+        default=None,
+        help="subjects of a dataset folder to evaluate on (default: test; an .npz is a test set)",
+    )
+    e.add_argument(
+        "--json", type=out_file, default=DEFAULT_EVAL_JSON, metavar="FILE", help="where to write the results"
+    )
+    e.set_defaults(func=_needs_vision(_eval, _check_eval))

@@ -122,10 +122,17 @@ def train(
         raise InvalidParameterError(f"model must be one of {MODELS}, got {model!r}")
     if epochs < 1:
         raise InvalidParameterError(f"epochs must be >= 1, got {epochs}")
+    if max_train is not None and max_train < BATCH:
+        raise InvalidParameterError(f"max_train must be >= {BATCH} (one batch), got {max_train}")
     torch.set_num_threads(max(1, min(int(threads), 2)))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     tr = load_split(data, "train", max_frames=max_train)
+    if len(tr["joints"]) < BATCH:
+        raise InvalidParameterError(
+            f"{data}: {len(tr['joints'])} training frames, fewer than one batch ({BATCH}); "
+            "make more with `compliant-hand teachnet dataset --pairs N`"
+        )
     va = load_split(data, "val")
     if str(tr["manifest_preprocess"]) != PREPROCESS_VERSION:
         raise ModelLoadError(

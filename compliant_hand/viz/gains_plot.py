@@ -36,7 +36,9 @@ def gains_figure(log: EpisodeLog):
 
     a, names = log.arrays, log.meta["joint_names"]
     fingers = [f for f in FINGERS if any(finger_of(n) == f for n in names)]
-    fig = Figure(figsize=(2.6 * len(fingers), 6.5), dpi=100, layout="constrained")
+    # fixed margins: matplotlib's constrained layout took half of the drawing time
+    fig = Figure(figsize=(2.6 * len(fingers), 6.5), dpi=100)
+    fig.subplots_adjust(left=0.075, right=0.99, bottom=0.08, top=0.9, wspace=0.55, hspace=0.15)
     axes = fig.subplots(len(ROWS), len(fingers), sharex=True, squeeze=False)
     t = a["t"]
     for c, finger in enumerate(fingers):

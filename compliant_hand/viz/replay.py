@@ -32,6 +32,7 @@ from compliant_hand.results import EpisodeLog
 from compliant_hand.viz.colors import force_color
 from compliant_hand.viz.html import legend_html
 from compliant_hand.viz.meshes import contact_arrow_pose
+from compliant_hand.viz.server import LOOPBACK
 from compliant_hand.viz.viewer import CONTACT_SLOTS, ROOT, HandViewer, start_server
 
 DEFAULT_FPS = 25.0  # animation frames per second (the log is at 100 Hz)
@@ -187,11 +188,25 @@ def export_html(
 
 
 def play_live(
-    log: EpisodeLog | str | Path, task=None, *, quantity: str = "stiffness", fps: float = DEFAULT_FPS
+    log: EpisodeLog | str | Path,
+    task=None,
+    *,
+    quantity: str = "stiffness",
+    fps: float = DEFAULT_FPS,
+    host: str = LOOPBACK,
 ) -> Replay:
-    """Start a meshcat server (127.0.0.1, URL printed) and load the animation of ``log`` into it."""
+    """Start a meshcat server (on ``host``, default 127.0.0.1; URL printed) and load the animation.
+
+    ``replay.viewer.vis.window.close()`` stops the server (so does the end of the process);
+    if building the animation fails, the server is stopped before the error propagates.
+    """
     log = EpisodeLog.load(log) if isinstance(log, (str, Path)) else log
-    vis = start_server()
-    replay = build_replay(log, task, quantity=quantity, fps=fps, vis=vis)
-    vis.set_animation(replay.animation, play=True, repetitions=1)
+    task = task_for(log) if task is None else task  # an unknown task fails before a server starts
+    vis = start_server(host)
+    try:
+        replay = build_replay(log, task, quantity=quantity, fps=fps, vis=vis)
+        vis.set_animation(replay.animation, play=True, repetitions=1)
+    except BaseException:
+        vis.window.close()
+        raise
     return replay

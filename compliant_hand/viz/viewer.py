@@ -30,10 +30,10 @@ it to the episode loop and it builds the scene at the start and follows every
 ``every``-th logged sample.
 
 Server: :meth:`HandViewer.for_task` with ``serve=True`` (or :func:`start_server`) starts
-meshcat's server, which binds to 127.0.0.1 (meshcat's zmq and web sockets listen on the
-loopback interface only); the URL is printed. :meth:`HandViewer.offline` records the same
-commands without any server (used for the static HTML export of
-:mod:`compliant_hand.viz.replay` and the tests).
+the server of :mod:`compliant_hand.viz.server`: web and ZMQ sockets on 127.0.0.1 only
+(meshcat's own server puts its web socket on every interface); the URL is printed.
+:meth:`HandViewer.offline` records the same commands without any server (used for the
+static HTML export of :mod:`compliant_hand.viz.replay` and the tests).
 """
 
 from __future__ import annotations
@@ -53,6 +53,7 @@ from compliant_hand.hooks import Observer
 from compliant_hand.viz.colors import NEUTRAL_RGB, GainScale, force_color, gain_scale, quantise
 from compliant_hand.viz.html import RecordingWindow, legend_png
 from compliant_hand.viz.meshes import arrow_mesh, contact_arrow_pose, geom_geometry, material
+from compliant_hand.viz.server import LOOPBACK, start_server
 
 if TYPE_CHECKING:
     from compliant_hand.controllers import ControlOutput
@@ -238,14 +239,15 @@ class HandViewer(Observer):
         data=None,
         values=None,
         every: int = 4,
+        host: str = LOOPBACK,
     ) -> HandViewer:
-        """A viewer of ``task`` (offline unless ``serve`` or ``vis``).
+        """A viewer of ``task`` (offline unless ``serve`` or ``vis``; a server listens on ``host``).
 
         It is built at ``data`` (default: the task's current MuJoCo state) with link colours
         from ``values`` (per-joint ``quantity``; default none yet). ``every``: see the class.
         """
         if vis is None:
-            vis = start_server() if serve else meshcat.Visualizer(window=RecordingWindow())
+            vis = start_server(host) if serve else meshcat.Visualizer(window=RecordingWindow())
         ids = {int(i) for i in task.hand_body_ids}
         viewer = cls(
             task.sim.model,
@@ -436,11 +438,4 @@ class HandViewer(Observer):
         return self.vis.static_html()
 
 
-def start_server() -> meshcat.Visualizer:
-    """Start meshcat's server (bound to 127.0.0.1 by meshcat) and print its URL."""
-    vis = meshcat.Visualizer()
-    url = vis.url()
-    if "127.0.0.1" not in url and "localhost" not in url:  # pragma: no cover - meshcat's default
-        raise RuntimeError(f"meshcat server is not bound to the loopback interface: {url}")
-    print(f"meshcat viewer: {url}", flush=True)
-    return vis
+__all__ = ["CONTACT_SLOTS", "ROOT", "GeomEntry", "HandViewer", "SceneLayout", "start_server"]
