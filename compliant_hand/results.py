@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from compliant_hand import __version__
-from compliant_hand.io import atomic_save_npz, load_npz
+from compliant_hand.io import DataFileError, atomic_save_npz, load_npz
 
 
 @dataclass
@@ -36,10 +36,18 @@ class EpisodeLog:
 
     @classmethod
     def load(cls, path: str | Path) -> EpisodeLog:
-        """Read an episode written by :meth:`save`."""
+        """Read an episode written by :meth:`save`.
+
+        Raises:
+            DataFileError: the file is not an ``.npz`` archive, is truncated, or is an
+                ``.npz`` without an episode header.
+        """
         arrays = load_npz(path)
-        header = json.loads(str(arrays.pop("header")))
-        return cls(arrays, header["meta"], header["metrics"])
+        try:
+            header = json.loads(str(arrays.pop("header")))
+            return cls(arrays, header["meta"], header["metrics"])
+        except (KeyError, TypeError, ValueError):
+            raise DataFileError(f"{path} is an .npz but not an episode (no episode header)") from None
 
 
 def episode_path(out: Path, task: str, controller: str, seed: int, source: str = "scripted") -> Path:
@@ -75,8 +83,7 @@ def stored_run_key(path: Path) -> str | None:
     try:
         if path.suffix == ".json":
             return json.loads(path.read_text()).get("run_key")
-        with np.load(path, allow_pickle=False) as archive:
-            header = json.loads(str(archive["header"]))
-    except (OSError, ValueError, KeyError, AttributeError):
-        return None  # unreadable or from an older layout: run it again
-    return header.get("meta", {}).get("run_key")
+        header = json.loads(str(load_npz(path)["header"]))
+        return header.get("meta", {}).get("run_key")
+    except (OSError, ValueError, KeyError, AttributeError, DataFileError):
+        return None  # unreadable, truncated or from an older layout: run it again

@@ -146,3 +146,20 @@ def test_faults_resumes_after_sigkill(tmp_path):
     assert data["nonfinite_or_out_of_limit_total"] == 0
     assert (out / "faults.md").read_text().count("| fixed | touch_mouse |") == len(faults)
     _no_partial(out)
+
+
+def test_a_truncated_or_foreign_episode_file_is_run_again(tmp_path):
+    """Resume treats an unreadable result file as missing (it is redone), never as a crash."""
+    from compliant_hand.results import stored_run_key
+
+    good = tmp_path / "good.npz"
+    np.savez(good, header=np.array(json.dumps({"meta": {"run_key": "k"}, "metrics": {}})))
+    assert stored_run_key(good) == "k"
+    truncated = tmp_path / "cut.npz"
+    truncated.write_bytes(good.read_bytes()[:40])
+    text = tmp_path / "text.npz"
+    text.write_text("not an archive")
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, x=np.zeros(3))
+    for path in (truncated, text, foreign, tmp_path / "missing.npz"):
+        assert stored_run_key(path) is None
