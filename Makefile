@@ -12,7 +12,7 @@ OUT ?= out/demo
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip 2>/dev/null || true
-	$(PY) -m pip install -q -c constraints.txt -e '.[vision,viz,test,dev]'
+	$(PY) -m pip install -q -c constraints.txt -e '.[vision,viz,distributed,gym,export,test,dev]'
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -22,6 +22,8 @@ FLOORS = {
     "assets": 0,
     "metrics": 0,
     "hooks": 0,
+    "shipping": 0,
+    "executors": 0,
     "hand_model": 1,
     "controllers": 2,
     "sim": 2,
@@ -34,6 +36,8 @@ FLOORS = {
     "pacing": 5,
     "campaigns": 6,
     "viz": 6,
+    "envs": 6,
+    "export": 6,
     "cli": 7,
 }
 MAX_LINES = 450  # a longer module says in its docstring why it is one idea

@@ -15,9 +15,17 @@ from pathlib import Path
 import numpy as np
 
 from compliant_hand import __version__
-from compliant_hand.campaigns.grid import cached_task, execute, split_done
+from compliant_hand.campaigns.grid import (
+    cached_task,
+    load_controller_config,
+    ship_controller_config,
+    ship_scenario,
+    ship_weights,
+    split_done,
+)
 from compliant_hand.controllers.registry import controller_config, from_config
 from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.executors import Executor, execute
 from compliant_hand.io import atomic_write_json, atomic_write_text
 from compliant_hand.results import EpisodeLog, episode_path, run_key
 from compliant_hand.rollout import run_episode
@@ -33,14 +41,13 @@ CAMPAIGN_SOURCES = ("scripted", "teachnet")
 Episode = tuple[str, str, int]  # (task, controller, seed)
 
 
-def _run_one(job: tuple[str, str, int, str, str, str]) -> tuple[str, str, int, dict]:
-    task_name, controller, seed, out, coupling, source = job
-    task = cached_task(task_name, coupling)
-    ctrl = from_config(controller, task.hand, controller_config(controller))
-    log = run_episode(task, ctrl, make_source(source, task, seed=seed), seed=seed)
-    log.meta["run_key"] = run_key(task_name, controller, coupling, source)
-    log.save(episode_path(Path(out), task_name, controller, seed, source))
-    return task_name, controller, seed, log.metrics
+def _run_one(job: tuple) -> EpisodeLog:
+    """One episode on any executor: the files it needs arrive shipped; the driver saves the log."""
+    _task_name, controller, seed, coupling, source, scenario, config, weights = job
+    task = cached_task(scenario, coupling)
+    ctrl = from_config(controller, task.hand, load_controller_config(config))
+    checkpoint = weights.path() if weights is not None else None
+    return run_episode(task, ctrl, make_source(source, task, seed=seed, checkpoint=checkpoint), seed=seed)
 
 
 def check_grid(tasks: Sequence[str], controllers: Sequence[str], trials: int, source: str) -> None:
@@ -71,12 +78,16 @@ def run_trials(
     coupling: str = "none",
     progress: bool = True,
     source: str = "scripted",
+    executor: str | Executor | None = None,
+    ray_address: str | None = None,
 ) -> list[Episode]:
     """Run every missing episode; return the (task, controller, seed) triples that exist afterwards.
 
     ``source`` is the target source: ``"scripted"`` (the TeachNet-like perturbed demonstrator)
     or ``"teachnet"`` (the demonstrator's hand rendered and read by the shipped TeachNet;
-    needs the ``vision`` extra).
+    needs the ``vision`` extra). ``executor`` is ``"serial"``, ``"process"`` (default) or
+    ``"ray"`` (with ``ray_address``), see :func:`~compliant_hand.executors.make_executor`;
+    every episode is saved here, by the driver, as it arrives.
     """
     check_grid(tasks, controllers, trials, source)
     out = Path(out)
@@ -85,8 +96,31 @@ def run_trials(
     todo, done = split_done(
         grid, lambda e: episode_path(out, e[0], e[1], e[2], source), lambda e: keys[e[0], e[1]]
     )
-    payload = [(t, c, s, str(out), coupling, source) for t, c, s in todo]
-    execute(_run_one, payload, workers=workers, progress=progress, what="episodes", done=len(done))
+    scenarios = {t: ship_scenario(t) for t in {e[0] for e in todo}}
+    configs = {c: ship_controller_config(c) for c in {e[1] for e in todo}}
+    weights = None
+    if source.startswith("teachnet") and todo:
+        from compliant_hand.vision.teachnet import SHIPPED
+
+        weights = ship_weights(SHIPPED)
+    payload = [(t, c, s, coupling, source, scenarios[t], configs[c], weights) for t, c, s in todo]
+
+    def save(job: tuple, log: EpisodeLog) -> None:
+        t, c, s = job[:3]
+        log.meta["run_key"] = keys[t, c]
+        log.save(episode_path(out, t, c, s, source))
+
+    execute(
+        _run_one,
+        payload,
+        workers=workers,
+        progress=progress,
+        what="episodes",
+        done=len(done),
+        executor=executor,
+        ray_address=ray_address,
+        on_result=save,
+    )
     return grid
 
 
@@ -175,10 +209,14 @@ def compare(
     figures: bool = True,
     progress: bool = True,
     source: str = "scripted",
+    executor: str | Executor | None = None,
+    ray_address: str | None = None,
 ) -> dict:
     """Run (or resume) the comparison and write summary.json, summary.md and the figures.
 
     With ``source="teachnet"`` the files are ``summary_teachnet.*`` and ``figures_teachnet/``.
+    ``executor`` / ``ray_address``: where the episodes run (see :func:`run_trials`); the
+    summary is the same on every executor for the same seeds.
     """
     episodes = run_trials(
         tasks,
@@ -190,6 +228,8 @@ def compare(
         coupling=coupling,
         progress=progress,
         source=source,
+        executor=executor,
+        ray_address=ray_address,
     )
     config = {
         "version": __version__,

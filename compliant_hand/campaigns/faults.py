@@ -21,9 +21,16 @@ from typing import Any
 
 import numpy as np
 
-from compliant_hand.campaigns.grid import cached_task, execute, split_done
+from compliant_hand.campaigns.grid import (
+    cached_task,
+    load_controller_config,
+    ship_controller_config,
+    ship_scenario,
+    split_done,
+)
 from compliant_hand.controllers.registry import controller_config, from_config
 from compliant_hand.exceptions import CompliantHandError, InvalidParameterError
+from compliant_hand.executors import Executor, execute
 from compliant_hand.io import atomic_write_json, atomic_write_text
 from compliant_hand.results import run_key
 from compliant_hand.rollout import run_episode
@@ -64,8 +71,21 @@ def fault_run_key(fault_name: str, task_name: str, controller: str) -> str:
     return f"{fault_name}|{run_key(task_name, controller, 'none', 'scripted')}"
 
 
-def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=None) -> dict[str, Any]:
-    """Run one episode of ``task_name`` with ``controller`` under fault ``fault_name``; return its record."""
+def run_one(
+    fault_name: str,
+    task_name: str,
+    controller: str,
+    seed: int,
+    task=None,
+    *,
+    config: dict | None = None,
+    key: str | None = None,
+) -> dict[str, Any]:
+    """Run one episode of ``task_name`` with ``controller`` under fault ``fault_name``; return its record.
+
+    ``task``, ``config`` (the controller's parameters) and ``key`` (the run key) default to
+    what this machine's files say; a campaign passes the driver's (shipped) ones.
+    """
     from compliant_hand.faults import get_fault, unmodelled_friction
 
     fault = get_fault(fault_name)
@@ -73,10 +93,10 @@ def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=No
         task = cached_task(task_name)
     hooks = fault.hooks(task)
     hand = task.hand if fault.controller_hand is None else fault.controller_hand(task, seed)
-    ctrl = from_config(controller, hand, controller_config(controller))
+    ctrl = from_config(controller, hand, controller_config(controller) if config is None else config)
     friction = fault.plant_friction(task) if fault.plant_friction is not None else None
     record: dict[str, Any] = {
-        "run_key": fault_run_key(fault_name, task_name, controller),
+        "run_key": fault_run_key(fault_name, task_name, controller) if key is None else key,
         "fault": fault_name,
         "fault_kind": fault.kind,
         "fault_params": fault.params,
@@ -102,10 +122,11 @@ def run_one(fault_name: str, task_name: str, controller: str, seed: int, task=No
     return record
 
 
-def _job(args: tuple[str, str, str, int, str]) -> str:
-    fault, task, controller, seed, out = args
-    record = run_one(fault, task, controller, seed)
-    return str(atomic_write_json(run_path(Path(out), fault, task, controller, seed), record))
+def _job(args: tuple) -> dict[str, Any]:
+    """One fault run on any executor (files shipped, run key from the driver); the driver saves it."""
+    fault, task_name, controller, seed, key, scenario, config = args
+    task = cached_task(scenario)
+    return run_one(fault, task_name, controller, seed, task, config=load_controller_config(config), key=key)
 
 
 def _load(path: Path) -> dict | None:
@@ -140,8 +161,15 @@ def run_campaign(
     seed: int = 0,
     workers: int | None = None,
     progress: bool = True,
+    executor: str | Executor | None = None,
+    ray_address: str | None = None,
 ) -> dict:
-    """Run (or resume) the campaign and write ``faults.json`` and ``faults.md``; return the summary."""
+    """Run (or resume) the campaign and write ``faults.json`` and ``faults.md``; return the summary.
+
+    ``executor`` / ``ray_address``: where the runs execute (``serial``, ``process`` (default)
+    or ``ray``; see :func:`~compliant_hand.executors.make_executor`); every run file is
+    written here, by the driver, as its record arrives.
+    """
     from compliant_hand.faults import get_fault
 
     out = Path(out)
@@ -161,8 +189,24 @@ def run_campaign(
     ]
     keys = {(f, t, c): fault_run_key(f, t, c) for f in faults for t in tasks for c in controllers}
     jobs, done = split_done(all_runs, lambda r: run_path(out, *r), lambda r: keys[r[:3]])
-    payload = [(f, t, c, s, str(out)) for f, t, c, s in jobs]
-    execute(_job, payload, workers=workers, progress=progress, what="fault runs", done=len(done))
+    scenarios = {t: ship_scenario(t) for t in {r[1] for r in jobs}}
+    configs = {c: ship_controller_config(c) for c in {r[2] for r in jobs}}
+    payload = [(f, t, c, s, keys[f, t, c], scenarios[t], configs[c]) for f, t, c, s in jobs]
+
+    def save(job: tuple, record: dict[str, Any]) -> None:
+        atomic_write_json(run_path(out, *job[:4]), record)
+
+    execute(
+        _job,
+        payload,
+        workers=workers,
+        progress=progress,
+        what="fault runs",
+        done=len(done),
+        executor=executor,
+        ray_address=ray_address,
+        on_result=save,
+    )
     config = {
         "tasks": list(tasks),
         "controllers": list(controllers),

@@ -1,36 +1,87 @@
-"""The job grid every campaign shares: jobs, resume by run key, the executor, one task per worker.
+"""The job grid every campaign shares: resume by run key, the files a job ships, one task per worker.
 
-A campaign (``compare``, ``faults``, the gain sweep) is a list of independent jobs, each
-one episode. :func:`split_done` separates the jobs whose result file already exists *and*
-carries the current run key (:func:`~compliant_hand.results.run_key`) from those to run,
-so a killed campaign resumes without redoing work and an edited scenario or controller
-config is never answered with a stale result. :func:`execute` runs the rest in a process
-pool (or in this process for one worker) with a progress bar; each job writes its own
-result file atomically, so a kill leaves no partial file.
+A campaign (``compare``, ``faults``, the gain sweep) is a list of independent jobs, each one
+episode. :func:`split_done` separates the jobs whose result file already exists *and*
+carries the current run key (:func:`~compliant_hand.results.run_key`) from those to run, so
+a killed campaign resumes without redoing work and an edited scenario or controller config
+is never answered with a stale result. The rest run on an executor
+(:func:`compliant_hand.executors.execute`: serial, process pool or Ray), which hands every
+result back to the driver; the driver writes the result files atomically.
+
+A job carries the files it needs as :class:`~compliant_hand.shipping.Shipped` bundles
+(:func:`ship_scenario`, :func:`ship_controller_config`, :func:`ship_weights`), so a Ray
+worker runs exactly the content the driver's run key was made from; :func:`cached_task`
+compiles a shipped scenario once per worker process.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, TypeVar
 
 from compliant_hand.results import stored_run_key
+from compliant_hand.shipping import Shipped, ship_files
 
 J = TypeVar("J")
 
 _TASKS: dict[tuple[str, str], Any] = {}
 
 
-def cached_task(name: str, coupling: str = "none"):
-    """The compiled task ``name`` for this worker process (compiled once, reset per episode)."""
-    key = (name, coupling)
+def ship_scenario(name: str) -> Shipped:
+    """The scenario file of task ``name`` (registered name or YAML path) and its scene MJCF."""
+    from compliant_hand.scenarios import load_scenario
+
+    spec = load_scenario(name)
+    root = spec.path.parent.resolve()
+    rels = [spec.path.name, spec.scene_path.resolve().relative_to(root).as_posix()]
+    try:  # files the scene itself names (meshes, includes) that live beside it
+        import mujoco
+
+        for dep in mujoco.mju_getXMLDependencies(str(spec.scene_path)):
+            dep_path = Path(dep).resolve()
+            if root in dep_path.parents and dep_path.relative_to(root).as_posix() not in rels:
+                rels.append(dep_path.relative_to(root).as_posix())
+    except Exception:  # older MuJoCo, or an MJCF it cannot parse alone: ship the two files
+        pass
+    return ship_files(root, rels)
+
+
+def ship_controller_config(name: str) -> Shipped:
+    """The campaign config file ``tasks/controllers/NAME.yaml`` of a controller."""
+    from compliant_hand.assets import tasks_dir
+    from compliant_hand.controllers.registry import controller_config
+
+    controller_config(name)  # UnknownNameError listing the configs
+    return ship_files(tasks_dir() / "controllers", [f"{name}.yaml"])
+
+
+def load_controller_config(shipped: Shipped) -> dict:
+    """A shipped controller config (:func:`ship_controller_config`), read like ``controller_config``."""
+    from compliant_hand.controllers.registry import controller_config
+
+    entry = shipped.path()
+    return controller_config(entry.stem, entry.parent)
+
+
+def ship_weights(path: str | Path) -> Shipped:
+    """A TeachNet ``.safetensors`` checkpoint and its ``.json`` sidecar."""
+    path = Path(path)
+    return ship_files(path.parent, [path.name, path.with_suffix(".json").name])
+
+
+def cached_task(name: str | Shipped, coupling: str = "none"):
+    """The compiled task for this worker process (compiled once, reset per episode).
+
+    ``name`` is a registered task name, a scenario YAML path, or a :class:`Shipped`
+    scenario (:func:`ship_scenario`), which is keyed by its content hash.
+    """
+    key = (name.digest if isinstance(name, Shipped) else name, coupling)
     if key not in _TASKS:
         from compliant_hand.scenarios import make_task
 
-        _TASKS[key] = make_task(name, coupling=coupling)
+        source = str(name.path()) if isinstance(name, Shipped) else name
+        _TASKS[key] = make_task(source, coupling=coupling)
     return _TASKS[key]
 
 
@@ -43,41 +94,3 @@ def split_done(
     for job in jobs:
         (done if stored_run_key(path_of(job)) == key_of(job) else todo).append(job)
     return todo, done
-
-
-def execute(
-    fn: Callable[[Any], Any],
-    payload: Sequence[Any],
-    *,
-    workers: int | None = None,
-    progress: bool = True,
-    what: str = "episodes",
-    done: int = 0,
-) -> list[Any]:
-    """Call ``fn(job)`` for every job, in ``workers`` processes (default: CPU count).
-
-    ``fn`` must be a module-level function (it is pickled). One worker, or a single job,
-    runs in this process. A job's exception is re-raised here. Results come back in
-    completion order. The progress bar counts ``what`` over the whole campaign
-    (``done`` finished before this call) and shows how many are running.
-    """
-    from tqdm import tqdm
-
-    workers = workers or max(1, min(len(payload), os.cpu_count() or 1))
-    results: list[Any] = []
-    total = done + len(payload)
-    with tqdm(total=total, initial=done, disable=not progress, desc=what, unit="ep") as bar:
-        if workers == 1 or len(payload) <= 1:
-            for job in payload:
-                bar.set_postfix_str("1 running")
-                results.append(fn(job))
-                bar.update(1)
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = [pool.submit(fn, job) for job in payload]
-                for fut in as_completed(futures):
-                    results.append(fut.result())
-                    bar.update(1)
-                    running = min(workers, len(payload) - len(results))
-                    bar.set_postfix_str(f"{running} running")
-    return results

@@ -19,8 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
-from compliant_hand.campaigns.grid import cached_task, execute
-from compliant_hand.controllers.registry import controller_config, from_config
+from compliant_hand.campaigns.grid import (
+    cached_task,
+    load_controller_config,
+    ship_controller_config,
+    ship_scenario,
+)
+from compliant_hand.controllers.registry import from_config
+from compliant_hand.executors import Executor, execute
 from compliant_hand.io import atomic_write_json, atomic_write_text
 from compliant_hand.rollout import run_episode
 
@@ -32,10 +38,10 @@ GRID: dict[str, list[float]] = {
 }
 
 
-def _episode(job: tuple[str, str, float, int]) -> tuple[str, str, float, int, dict]:
-    task_name, controller, bandwidth, seed = job
-    task = cached_task(task_name)
-    config = dict(controller_config(controller))
+def _episode(job: tuple) -> tuple[str, str, float, int, dict]:
+    task_name, controller, bandwidth, seed, scenario, base = job
+    task = cached_task(scenario)
+    config = dict(load_controller_config(base))
     config["bandwidth_hz"] = bandwidth
     log = run_episode(task, from_config(controller, task.hand, config), seed=seed)
     return task_name, controller, bandwidth, seed, log.metrics
@@ -49,12 +55,32 @@ def sweep(
     grid: Mapping[str, Sequence[float]] = GRID,
     workers: int | None = None,
     progress: bool = True,
+    executor: str | Executor | None = None,
+    ray_address: str | None = None,
 ) -> dict:
-    """Run the sweep, write ``sweep.md`` and ``sweep.json`` under ``out``; return the JSON content."""
+    """Run the sweep, write ``sweep.md`` and ``sweep.json`` under ``out``; return the JSON content.
+
+    ``executor`` / ``ray_address``: where the episodes run (``serial``, ``process`` (default)
+    or ``ray``; see :func:`~compliant_hand.executors.make_executor`).
+    """
+    scenarios = {t: ship_scenario(t) for t in tasks}
+    configs = {c: ship_controller_config(c) for c in grid}
     jobs = [
-        (t, c, bw, s) for c, values in grid.items() for bw in values for t in tasks for s in range(trials)
+        (t, c, bw, s, scenarios[t], configs[c])
+        for c, values in grid.items()
+        for bw in values
+        for t in tasks
+        for s in range(trials)
     ]
-    rows = execute(_episode, jobs, workers=workers, progress=progress, what="sweep episodes")
+    rows = execute(
+        _episode,
+        jobs,
+        workers=workers,
+        progress=progress,
+        what="sweep episodes",
+        executor=executor,
+        ray_address=ray_address,
+    )
     table: dict[str, dict] = {}
     for t, c, bw, _seed, m in sorted(rows, key=lambda r: r[:4]):
         entry = table.setdefault(c, {}).setdefault(bw, {"success": [], "max_force": [], "per_task": {}})

@@ -29,6 +29,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "compliant_hand.cli.faults",
     "compliant_hand.cli.vision",
     "compliant_hand.cli.viz",
+    "compliant_hand.cli.export",
 )
 
 

@@ -22,7 +22,14 @@ from pathlib import Path
 from compliant_hand.exceptions import CompliantHandError
 
 #: extra name -> the modules it installs (checked before a command that needs it runs).
-EXTRAS = {"vision": ("torch", "safetensors"), "viz": ("meshcat", "matplotlib"), "camera": ("pyrealsense2",)}
+EXTRAS = {
+    "vision": ("torch", "safetensors"),
+    "viz": ("meshcat", "matplotlib"),
+    "camera": ("pyrealsense2",),
+    "distributed": ("ray",),
+    "gym": ("gymnasium",),
+    "export": ("h5py", "pyarrow"),
+}
 
 #: The hands of ``--hand``.
 HANDS = ("shadow", "allegro")

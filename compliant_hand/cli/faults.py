@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from compliant_hand.cli.common import add_workers, controllers_arg, csv, out_dir, positive_int, tasks_arg
+from compliant_hand.cli.executor import add_executor_arguments, executor_from_args
 from compliant_hand.exceptions import CompliantHandError
 
 
@@ -31,6 +32,7 @@ def _cmd_faults(args: argparse.Namespace) -> int:
         args.out,
         seed=args.seed,
         workers=args.workers,
+        executor=executor_from_args(args),
         progress=not args.quiet,
     )
     out = Path(args.out)
@@ -73,6 +75,7 @@ def register(sub) -> None:
         help="output folder, created if missing (a rerun resumes from the finished runs in it)",
     )
     add_workers(p)
+    add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--list", action="store_true", help="list the fault conditions and exit")
     p.set_defaults(func=_cmd_faults)

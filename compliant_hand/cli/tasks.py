@@ -25,6 +25,7 @@ from compliant_hand.cli.common import (
     task_arg,
     tasks_arg,
 )
+from compliant_hand.cli.executor import add_executor_arguments, executor_from_args
 from compliant_hand.exceptions import CompliantHandError
 
 DEMO_TRIALS = 2
@@ -157,6 +158,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out,
         seed=args.seed,
         workers=args.workers,
+        executor=executor_from_args(args),
         coupling=args.coupling,
         source=args.source,
     )
@@ -209,6 +211,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         args.out,
         seed=args.seed,
         workers=args.workers,
+        executor=executor_from_args(args),
         coupling=args.coupling,
         source=args.source,
     )
@@ -233,7 +236,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from compliant_hand.campaigns.sweep import sweep
 
-    result = sweep(args.tasks, args.trials, args.out, workers=args.workers)
+    result = sweep(args.tasks, args.trials, args.out, workers=args.workers, executor=executor_from_args(args))
     print(result["table"])
     print(f"report: {Path(args.out) / 'sweep.md'}, {Path(args.out) / 'sweep.json'}")
     return 0
@@ -248,6 +251,7 @@ def _out(p: argparse.ArgumentParser, out: str) -> None:
         help="output folder, created if missing (a rerun resumes from the finished episodes in it)",
     )
     add_workers(p)
+    add_executor_arguments(p)
 
 
 def _trial_options(p: argparse.ArgumentParser, *, trials: int, out: str) -> None:
