@@ -184,6 +184,7 @@ def test_persistent_error_grows_stiffness_forgetting_bounds_it(pendulum):
         damping0=1.0,
         max_target_velocity=np.inf,
         pi=10.0,
+        sensor_watchdog=False,  # a constant reading under growing torque is what the watchdog flags
     )
     seed = AdaptiveImpedanceController(pendulum, forgetting=False, bounds=False, **common)
     k = _persistent(seed, 2000)
@@ -246,6 +247,7 @@ def test_fast_path_equals_reference_over_random_sequences(
         tau_model="none",
         stale_after=None,
         max_target_velocity=np.inf,
+        sensor_watchdog=False,  # random readings jump; the reference law has no watchdog
     )
     q0 = hand.neutral()
     ctrl.reset(q0)

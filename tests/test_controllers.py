@@ -16,6 +16,7 @@ from compliant_hand.controllers import (
     Controller,
     ControlOutput,
     FixedImpedanceController,
+    GainLimitWarning,
     Gains,
     PositionController,
     controller_config,
@@ -116,9 +117,15 @@ def test_gravity_model_converges(pendulum, plant, name):
 
 
 def test_position_servo_is_stiff_and_tracks(pendulum, plant):
-    ctrl = PositionController(pendulum, bandwidth_hz=10.0)
-    m = ctrl.kp / (2 * np.pi * 10.0) ** 2
-    np.testing.assert_allclose(ctrl.kv, 2 * 2 * np.pi * 10.0 * m)  # ζ = 1
+    with pytest.warns(GainLimitWarning, match=r"j1: K_s 1\d{3} -> [\d.]+ N m/rad \(effort bound\)"):
+        ctrl = PositionController(pendulum, bandwidth_hz=10.0)
+    jm = ctrl.joint_model()
+    w = 2 * np.pi * 10.0
+    # j2 (undamped, light): K = m ω²; j1: m ω² exceeds the effort bound, which holds gravity within 0.01 rad
+    assert ctrl.kp[1] == pytest.approx(jm.inertia[1] * w * w)
+    assert ctrl.kp[0] == pytest.approx(max(20.0 / 0.05, jm.gravity[0] / 0.01))
+    assert ctrl.kp[0] < jm.inertia[0] * w * w
+    np.testing.assert_allclose(ctrl.kv, 2 * np.sqrt(jm.inertia * ctrl.kp))  # ζ = 1 at the heaviest pose
     target = np.array([0.4, 0.2])
     st, _ = rollout(plant, ctrl, np.zeros(2), target, 1.5)
     pendulum.update(st.q)
@@ -260,8 +267,9 @@ def test_registry_and_config(pendulum):
 
 # ---------------------------------------------------------------------- public hooks
 def test_gains_is_a_pure_read_and_advance_the_only_step(pendulum):
-    ctrl = AdaptiveImpedanceController(pendulum, stale_ramp_time=0.1, stale_after=0.01)
-    twin = AdaptiveImpedanceController(pendulum, stale_ramp_time=0.1, stale_after=0.01)
+    opts = dict(stale_ramp_time=0.1, stale_after=0.01, sensor_watchdog=False)  # random q: jumps
+    ctrl = AdaptiveImpedanceController(pendulum, **opts)
+    twin = AdaptiveImpedanceController(pendulum, **opts)
     q0 = np.zeros(2)
     ctrl.reset(q0)
     twin.reset(q0)

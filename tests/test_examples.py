@@ -23,6 +23,8 @@ CASES = {
     ),
     "teachnet_offline.py": (8, r"mean \|error\| ([0-9.]+) rad", lambda x: x < 0.2, "torch"),
     "own_pinocchio_model.py": (2000, r"max \|q - q_target\| = ([0-9.]+) rad", lambda x: x < 0.01, None),
+    "allegro_reach.py": (2000, r"max \|q - q_target\| = ([0-9.]+) rad", lambda x: x < 0.02, None),
+    "own_mjcf.py": (2000, r"max \|q - q_target\| = ([0-9.]+) rad", lambda x: x < 0.02, None),
     "gym_random_policy.py": (400, r"success rate ([0-9.]+) over", lambda x: 0.0 <= x <= 1.0, "gymnasium"),
 }
 

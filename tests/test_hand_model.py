@@ -311,3 +311,27 @@ def test_cli_info_allegro(capsys):
 def test_cli_unknown_hand(capsys):
     assert cli.main(["info", "--hand", "nope"]) == 2
     assert "unknown hand" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- descriptions and effort limits
+def test_loaders_record_the_description(shadow, tmp_path):
+    assert shadow.hand.description.kind == "urdf" and shadow.hand.description.path.name.endswith(".urdf")
+    assert HandModel.from_mjcf(PENDULUM_MJCF).description.kind == "mjcf"
+    assert HandModel.from_pinocchio(pin.buildModelFromUrdf(str(PENDULUM_URDF))).description is None
+
+
+def test_effort_limits_from_the_actuators_and_a_warning_where_none(tmp_path):
+    text = PENDULUM_MJCF.read_text()
+    bare = tmp_path / "no_actuators.xml"
+    bare.write_text(text.split("<actuator>")[0].replace('actuatorfrcrange="-10 10"', "") + "</mujoco>")
+    with pytest.warns(UserWarning, match=r"no effort limit for joints \['j2'\].*effort_limit="):
+        hand = HandModel.from_mjcf(bare)
+    np.testing.assert_array_equal(hand.effort_limit, [20.0, np.inf])  # j1 keeps its actuatorfrcrange
+    hand = HandModel.from_mjcf(bare, effort_limit={"j2": 3.0})
+    np.testing.assert_array_equal(hand.effort_limit, [20.0, 3.0])
+    hand.set_effort_limit(5.0)
+    np.testing.assert_array_equal(hand.effort_limit, [5.0, 5.0])
+    with pytest.raises(InvalidStateError, match="effort limits must be > 0"):
+        hand.set_effort_limit([1.0, -1.0])
+    with pytest.raises(UnknownNameError, match="nope"):
+        hand.set_effort_limit({"nope": 1.0})

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from compliant_hand.exceptions import InvalidParameterError, InvalidStateError, JointMapError
+from compliant_hand.exceptions import InvalidParameterError, InvalidStateError, JointMapError, ModelLoadError
 from compliant_hand.hand_model import HandModel
 from compliant_hand.sim import DEFAULT_TIMESTEP, HandSim, JointMap, build_hand_spec
 
@@ -242,3 +242,86 @@ def test_curled_finger_touches_the_palm(shadow):
         assert np.linalg.norm(c.normal) == pytest.approx(1.0)
         assert c.force @ c.normal == pytest.approx(c.normal_force, rel=1e-9)
     sim.reset()
+
+
+# ---------------------------------------------------------------- any model: actuators by what they drive
+def test_actuators_are_mapped_by_their_joint_whatever_their_names(pendulum):
+    spec = mujoco.MjSpec.from_file(str(PENDULUM_MJCF))
+    for k, act in enumerate(spec.actuators):
+        act.name = f"servo{k}"
+    spec.actuators[0].target, spec.actuators[1].target = "j2", "j1"  # and in another order
+    sim = HandSim(pendulum, spec.compile())
+    np.testing.assert_array_equal(sim.transmission, [[0.0, 1.0], [1.0, 0.0]])
+    sim.reset()
+    sim.step(np.array([0.3, -0.2]))
+    np.testing.assert_allclose(sim.applied_joint_torque(), [0.3, -0.2], atol=1e-12)
+
+
+def test_an_actuator_driving_something_else_is_refused(pendulum):
+    spec = mujoco.MjSpec.from_file(str(PENDULUM_MJCF))
+    door = spec.worldbody.add_body(name="door", pos=[1, 0, 0])
+    door.add_joint(name="hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+    door.add_geom(size=[0.05, 0.05, 0.05], type=mujoco.mjtGeom.mjGEOM_BOX)
+    spec.add_actuator(name="door_motor", target="hinge", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    with pytest.raises(ModelLoadError, match=r"door_motor \(joint 'hinge'\)"):
+        HandSim(pendulum, spec.compile())
+
+
+def test_position_servos_are_refused_or_replaced_by_motors(pendulum):
+    spec = mujoco.MjSpec.from_file(str(PENDULUM_MJCF))
+    spec.delete(spec.actuator("motor_j2"))
+    servo = spec.add_actuator(name="servo_j2", target="j2", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    servo.set_to_position(kp=50.0)
+    servo.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    servo.forcerange = [-4.0, 4.0]
+    model = spec.compile()
+    with pytest.raises(
+        ModelLoadError, match=r"servo_j2 \(gain fixed, bias affine.*replace_actuators='motor'"
+    ):
+        HandSim(pendulum, model)
+    sim = HandSim(pendulum, model, replace_actuators="motor")
+    act = sim.model.actuator("servo_j2")
+    np.testing.assert_array_equal(act.ctrlrange, [-4.0, 4.0])  # from its force limit
+    assert sim.model.actuator_biastype[act.id] == mujoco.mjtBias.mjBIAS_NONE
+    assert model.actuator_biastype[act.id] == mujoco.mjtBias.mjBIAS_AFFINE  # the caller's model is untouched
+    with pytest.raises(InvalidParameterError, match="replace_actuators"):
+        HandSim(pendulum, model, replace_actuators="position")
+
+
+def test_a_bare_pinocchio_model_gets_an_error_that_says_what_to_pass(pendulum):
+    import pinocchio as pin
+
+    bare = HandModel.from_pinocchio(pin.buildModelFromUrdf(str(PENDULUM_MJCF.with_suffix(".urdf"))))
+    with pytest.raises(ModelLoadError, match=r"from_urdf.*from_mjcf.*from_mujoco.*HandSim\(hand, mj_model\)"):
+        HandSim(bare)
+    HandSim(bare, mujoco.MjModel.from_xml_path(str(PENDULUM_MJCF)))  # a compiled model is enough
+
+
+def test_urdf_with_mesh_collisions_builds_a_plant_with_the_meshes():
+    from compliant_hand import assets
+
+    urdf = assets.example_robot_data_dir() / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf"
+    hand = HandModel.from_urdf(urdf)  # package://example-robot-data/... resolved as Pinocchio does
+    sim = HandSim(hand)
+    assert sim.model.nmesh >= 6 and sim.model.nu == 6
+    assert all(sim.model.body_mass[sim.model.body(n).id] >= 0 for n in ("base_link", "wrist_3_link"))
+
+
+def test_a_collision_mesh_mujoco_cannot_read_is_named(tmp_path):
+    from compliant_hand import assets
+
+    meshes = assets.example_robot_data_dir() / "robots" / "ur_description" / "meshes" / "ur5" / "visual"
+    text = PENDULUM_MJCF.with_suffix(".urdf").read_text()
+    text = text.replace(
+        "</link>",
+        f'<collision><geometry><mesh filename="{meshes / "base.dae"}"/></geometry></collision></link>',
+        1,
+    )
+    path = tmp_path / "dae.urdf"
+    path.write_text(text)
+    with pytest.raises(ModelLoadError, match=r"collision mesh MuJoCo cannot read \(base.dae\)"):
+        HandSim(HandModel.from_urdf(path))
+    missing = tmp_path / "missing.urdf"
+    missing.write_text(text.replace(str(meshes / "base.dae"), "package://nowhere/base.stl"))
+    with pytest.raises(ModelLoadError, match=r"package://nowhere/base.stl.*package_dirs="):
+        HandSim(HandModel.from_urdf(missing))

@@ -1,7 +1,8 @@
 """Controllers: the seed's adaptive impedance controller, two baselines, the safety layer.
 
-All three controllers share :class:`Controller` (target filter → model term → advance →
-gains → saturation) and return a :class:`ControlOutput`::
+All three controllers share :class:`Controller` (target filter → sensor watchdog → model
+term → advance → gains → saturation) and return a :class:`ControlOutput`; their default
+gains come from the whole joint model (:mod:`~compliant_hand.controllers.gains`)::
 
     ctrl = AdaptiveImpedanceController(hand)
     ctrl.reset(q0)
@@ -22,6 +23,13 @@ from compliant_hand.controllers.fixed_impedance_controller import (
     FixedImpedanceController,
     default_impedance_gains,
 )
+from compliant_hand.controllers.gains import (
+    GainLimitWarning,
+    JointModel,
+    default_gains,
+    gain_bounds,
+    joint_model,
+)
 from compliant_hand.controllers.model_terms import MODEL_TERMS, ModelTerm, register_model_term
 from compliant_hand.controllers.position_controller import PositionController
 from compliant_hand.controllers.registry import (
@@ -32,6 +40,7 @@ from compliant_hand.controllers.registry import (
     make_controller,
 )
 from compliant_hand.controllers.safety import TargetFilter, saturate
+from compliant_hand.controllers.watchdog import SensorWatchdog
 
 __all__ = [
     "CONTROLLERS",
@@ -43,16 +52,22 @@ __all__ = [
     "ControlOutput",
     "Controller",
     "FixedImpedanceController",
+    "GainLimitWarning",
     "Gains",
+    "JointModel",
     "ModelTerm",
     "PhaseBasis",
     "PositionController",
+    "SensorWatchdog",
     "TargetFilter",
     "allowed_parameters",
     "controller_config",
+    "default_gains",
     "default_impedance_gains",
     "from_config",
+    "gain_bounds",
     "gaussian_basis",
+    "joint_model",
     "make_controller",
     "register_model_term",
     "saturate",

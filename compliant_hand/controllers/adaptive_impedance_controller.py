@@ -9,28 +9,20 @@ import numpy as np
 import numpy.typing as npt
 
 from compliant_hand.controllers.basis import PhaseBasis
-from compliant_hand.controllers.controller import (
-    DEFAULT_CONTROL_DT,
-    Controller,
-    Gains,
-    inertia_diagonal,
-    pd_gains,
-    per_joint,
-)
+from compliant_hand.controllers.controller import DEFAULT_CONTROL_DT, Controller, Gains, per_joint
 from compliant_hand.controllers.fixed_impedance_controller import DEFAULT_IMPEDANCE_BANDWIDTH_HZ
+from compliant_hand.controllers.gains import GainBounds, gain_bounds
 from compliant_hand.controllers.model_terms import ModelTerm
 from compliant_hand.exceptions import InvalidParameterError, UnknownNameError
 from compliant_hand.hand_model import HandModel
 
 _new_gains = tuple.__new__  # builds a Gains without NamedTuple.__new__'s extra call (hot path)
 
-#: Adaptation rates per unit joint inertia (rate_x,i = c_x · m_i, m_i the largest M_ii):
+#: Adaptation rates per unit equivalent inertia (rate_x,i = c_x · m_eq,i with
+#: m_eq,i = K_s0,i/ω₀², the inertia a pure-inertia joint would need for the default initial
+#: stiffness at ω₀; m_eq = m_i when damping, friction and bounds do not bind):
 #: c_k [s⁻² rad⁻³], c_d [s⁻¹ rad⁻³], c_v [s⁻² rad⁻¹].
 DEFAULT_RATE_PER_INERTIA = {"k": 2.0e4, "d": 100.0, "v": 500.0}
-#: Bandwidth defining the stiffness bound K_max = m (2π·40 Hz)² [Hz].
-BOUND_BANDWIDTH_HZ = 40.0
-#: Error at which the stiffness bound alone would saturate the motor [rad].
-BOUND_SATURATION_ERROR = 0.05
 
 #: Presets of the adaptive controller: parameter overrides on top of the constructor's
 #: defaults. ``"default"`` is what we ship (= the constructor defaults); ``"seed_exact"``
@@ -100,11 +92,14 @@ class AdaptiveImpedanceController(Controller):
     ``(1 − stale_gain_floor)·dt/stale_ramp_time`` per step down to ``stale_gain_floor``;
     it rises at the same rate back to 1 once targets are fresh again.
 
-    **Default parameters** (per joint, from M(q)'s diagonal m_i [kg m²], armature included):
-    initial weights ``K_s = m ω₀²``, ``K_d = 2 ω₀ m`` with ``ω₀ = 2π·bandwidth_hz``
-    (critically damped, as :class:`FixedImpedanceController`);
-    ``rate_x = c_x·m`` with ``c`` = :data:`DEFAULT_RATE_PER_INERTIA`; bounds
-    ``K_max = min(m (2π·40 Hz)², effort/0.05 rad)``, ``D_max = 0.5 m/control_dt``,
+    **Default parameters** (per joint, from the joint model of
+    :mod:`~compliant_hand.controllers.gains`: inertia m with armature, plant damping b,
+    friction loss, effort limit, control period): initial weights K_s, K_d = the rule's
+    defaults at ``ω₀ = 2π·bandwidth_hz``, ζ = 1 (as :class:`FixedImpedanceController`;
+    ``m ω₀²``, ``2 ω₀ m`` for an undamped, frictionless joint); ``rate_x = c_x·m_eq`` with
+    ``c`` = :data:`DEFAULT_RATE_PER_INERTIA` and ``m_eq = K_s0/ω₀²``; bounds those of
+    :func:`~compliant_hand.controllers.gains.gain_bounds`: ``K_max = min(κ m̃/dt²,
+    max(effort/0.05 rad, load/0.01 rad))``, ``D_max = 0.5 m̃/dt`` (``m̃ = m + b·dt``),
     ``v_max`` = the effort limit; forgetting ``a = 0.1 1/s``, ``b = 100 s²/rad²``;
     ``tau_model="gravity"``. These are the ``"default"`` preset; :meth:`seed_exact` and
     :data:`PRESETS` give the paper's variant. Why these defaults, with measurements:
@@ -118,9 +113,9 @@ class AdaptiveImpedanceController(Controller):
         bandwidth_hz: ω₀/2π of the default initial weights [Hz] (default 5).
         feedforward0: initial θ_v [N m], same shapes; default 0.
         rate_k: stiffness adaptation rate per joint [N m rad⁻³] (scalar or (nv,));
-            default ``2e4·m_i``.
-        rate_d: damping adaptation rate per joint [N m s rad⁻³]; default ``100·m_i``.
-        rate_v: feedforward adaptation rate per joint [N m rad⁻¹]; default ``500·m_i``.
+            default ``2e4·m_eq,i``.
+        rate_d: damping adaptation rate per joint [N m s rad⁻³]; default ``100·m_eq,i``.
+        rate_v: feedforward adaptation rate per joint [N m rad⁻¹]; default ``500·m_eq,i``.
         inertia_normalised: scale the rates by ``M_ii(q)/m_i`` every step (default False).
         forgetting: apply γ(ε) (default True).
         forgetting_a: a [1/s] (default 0.1).
@@ -184,23 +179,35 @@ class AdaptiveImpedanceController(Controller):
             n_basis, tau_s, duration=duration, centres=centres, widths=widths, freeze=freeze_phase
         )
         N = self.basis.n_basis
-        m = inertia_diagonal(hand)
-        self.reference_inertia = m
         if not bandwidth_hz > 0:
             raise InvalidParameterError(f"bandwidth_hz must be > 0 Hz, got {bandwidth_hz!r}")
         self.bandwidth_hz = float(bandwidth_hz)
-        k0, d0 = pd_gains(m, self.bandwidth_hz, 1.0)
+        if not (math.isfinite(control_dt) and control_dt > 0):
+            raise InvalidParameterError(f"control_dt must be > 0 [s], got {control_dt!r}")
+        self.control_dt = float(control_dt)
+        jm = self.joint_model(self.control_dt)
+        m = jm.inertia
+        self.reference_inertia = m
+        rule = gain_bounds(jm, gravity_compensated=self.tau_model != "none")
+        self.k_max = per_joint(rule.k_max if k_max is None else k_max, nv, "k_max", allow_inf=True)
+        self.d_max = per_joint(rule.d_max if d_max is None else d_max, nv, "d_max", allow_inf=True)
+        self.v_max = per_joint(self.effort_limit if v_max is None else v_max, nv, "v_max", allow_inf=True)
+        limits = GainBounds(self.k_max, self.d_max, self.v_max, rule.k_stability, rule.k_effort)
+        defaults = self._default_gains(self.bandwidth_hz, 1.0, self.control_dt, bounds=limits)
+        self.default_gains = defaults
         self._theta0 = np.stack(
             [
-                self._initial(stiffness0, k0, "stiffness0", N),
-                self._initial(damping0, d0, "damping0", N),
+                self._initial(stiffness0, defaults.stiffness, "stiffness0", N),
+                self._initial(damping0, defaults.damping, "damping0", N),
                 self._initial(feedforward0, np.zeros(nv), "feedforward0", N, nonneg=False),
             ]
         )  # (3, nv, N)
+        m_eq = defaults.equivalent_inertia
+        self.equivalent_inertia = m_eq
         c = DEFAULT_RATE_PER_INERTIA
-        self.rate_k = per_joint(c["k"] * m if rate_k is None else rate_k, nv, "rate_k")
-        self.rate_d = per_joint(c["d"] * m if rate_d is None else rate_d, nv, "rate_d")
-        self.rate_v = per_joint(c["v"] * m if rate_v is None else rate_v, nv, "rate_v")
+        self.rate_k = per_joint(c["k"] * m_eq if rate_k is None else rate_k, nv, "rate_k")
+        self.rate_d = per_joint(c["d"] * m_eq if rate_d is None else rate_d, nv, "rate_d")
+        self.rate_v = per_joint(c["v"] * m_eq if rate_v is None else rate_v, nv, "rate_v")
         self._rates = np.stack([self.rate_k, self.rate_d, self.rate_v])  # (3, nv)
         self.inertia_normalised = bool(inertia_normalised)
         self._rates_per_m = np.divide(self._rates, m, out=np.zeros_like(self._rates), where=m > 0)
@@ -217,26 +224,11 @@ class AdaptiveImpedanceController(Controller):
             )
         self.forgetting_a = float(forgetting_a)
         self.forgetting_b = float(forgetting_b)
-        if not (math.isfinite(control_dt) and control_dt > 0):
-            raise InvalidParameterError(f"control_dt must be > 0 [s], got {control_dt!r}")
-        self.control_dt = float(control_dt)
         self.bounds = bool(bounds)
-        w = 2 * math.pi * BOUND_BANDWIDTH_HZ
-        kmax_default = np.minimum(m * w * w, self.effort_limit / BOUND_SATURATION_ERROR)
-        self.k_max = per_joint(kmax_default if k_max is None else k_max, nv, "k_max", allow_inf=True)
-        self.d_max = per_joint(
-            0.5 * m / self.control_dt if d_max is None else d_max, nv, "d_max", allow_inf=True
-        )
-        self.v_max = per_joint(self.effort_limit if v_max is None else v_max, nv, "v_max", allow_inf=True)
         self._lo = np.stack([np.zeros(nv), np.zeros(nv), -self.v_max])  # (3, nv)
         self._hi = np.stack([self.k_max, self.d_max, self.v_max])
-        if self.bounds and (
-            (self._theta0 < self._lo[:, :, None]).any() or (self._theta0 > self._hi[:, :, None]).any()
-        ):
-            raise InvalidParameterError(
-                "initial weights (stiffness0, damping0, feedforward0) must lie within the bounds "
-                "[0, k_max], [0, d_max], [-v_max, v_max]; widen the bounds or pass bounds=False"
-            )
+        if self.bounds:
+            self._check_initial_weights()
         if stale_ramp_time is not None and not (math.isfinite(stale_ramp_time) and stale_ramp_time > 0):
             raise InvalidParameterError(f"stale_ramp_time must be > 0 [s] or None, got {stale_ramp_time!r}")
         if not 0.0 <= stale_gain_floor <= 1.0:
@@ -250,6 +242,25 @@ class AdaptiveImpedanceController(Controller):
     def seed_exact(cls, hand: HandModel, **overrides: Any) -> AdaptiveImpedanceController:
         """The paper's controller: :data:`PRESETS` ``["seed_exact"]`` plus ``overrides``."""
         return cls(hand, **{**preset_parameters("seed_exact"), **overrides})
+
+    def _check_initial_weights(self) -> None:
+        """Raise, naming the joints and values, if an initial weight lies outside its bound."""
+        bad = []
+        for row, (label, unit) in enumerate(
+            (("stiffness0", "N m/rad"), ("damping0", "N m s/rad"), ("feedforward0", "N m"))
+        ):
+            lo, hi = self._lo[row][:, None], self._hi[row][:, None]
+            for i in np.flatnonzero(((self._theta0[row] < lo) | (self._theta0[row] > hi)).any(axis=1)):
+                w = self._theta0[row, i]
+                bad.append(
+                    f"{self.hand.joint_names[i]}: {label} in [{w.min():.4g}, {w.max():.4g}] {unit}, "
+                    f"bound [{self._lo[row, i]:.4g}, {self._hi[row, i]:.4g}]"
+                )
+        if bad:
+            raise InvalidParameterError(
+                "initial weights must lie within the bounds [0, k_max], [0, d_max], [-v_max, v_max] "
+                f"(widen the bounds or pass bounds=False): {'; '.join(bad)}"
+            )
 
     def _initial(self, value, default: np.ndarray, name: str, N: int, nonneg: bool = True) -> np.ndarray:
         nv = self.nv
@@ -321,6 +332,10 @@ class AdaptiveImpedanceController(Controller):
         """
         g = self.basis.step(dt)
         ramp = self.stale_ramp_time is not None
+        wd = self.watchdog
+        frozen = wd.flagged if wd is not None and wd.active and wd.flagged.any() else None
+        if frozen is not None:  # the watchdog distrusts these joints' readings: no adaptation
+            held = self._delta[:, frozen, :].copy()
         if not (ramp and self.target_filter.stale):
             err, drive = self._err, self._drive
             err[0] = e
@@ -343,6 +358,8 @@ class AdaptiveImpedanceController(Controller):
             if self.bounds:
                 np.maximum(delta, self._dlo, out=delta)
                 np.minimum(delta, self._dhi, out=delta)
+            if frozen is not None:
+                delta[:, frozen, :] = held
         if ramp:
             rate = (1.0 - self.stale_gain_floor) * dt / self.stale_ramp_time
             if self.target_filter.stale:
@@ -384,6 +401,7 @@ class AdaptiveImpedanceController(Controller):
             "stale_ramp_time": self.stale_ramp_time,
             "stale_gain_floor": self.stale_gain_floor,
             "control_dt": self.control_dt,
+            "equivalent_inertia": self.equivalent_inertia.tolist(),
         }
         p.update(self.basis.params())
         return p

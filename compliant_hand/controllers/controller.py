@@ -7,6 +7,8 @@ between controllers is fair:
 1. ``dt`` and the state are validated (a non-finite ``q`` or ``v`` raises
    :class:`~compliant_hand.exceptions.InvalidStateError`; no torque is produced), and the
    hand model is updated at ``(q, v)`` (unless the caller already did, ``model_updated``).
+   The :class:`~compliant_hand.controllers.watchdog.SensorWatchdog` checks the reading
+   (frozen under torque, jumps faster than the velocity limit).
 2. :class:`~compliant_hand.controllers.safety.TargetFilter` turns the raw ``q_des``
    (possibly NaN, out of limits, jumping) into a safe target ``q_target``.
 3. ``e = q − q_target``, ``ė = q̇ − v_des`` (``v_des = 0`` unless given), ``ε = ė + π e``.
@@ -14,7 +16,11 @@ between controllers is fair:
 5. :meth:`Controller.advance` steps the controller's state (phase, adaptation), then
    :meth:`Controller.gains` reads the per-joint stiffness ``K_s``, damping ``K_d`` and
    feedforward ``v``; ``τ = τ_model − K_s e − K_d ė − v``.
+   A joint the watchdog flags keeps its adaptation frozen and its gains ramp to a floor.
 6. ``τ`` is saturated at the effort limits (saturations are counted).
+
+Default gains come from the whole joint model (inertia, damping, friction, effort limit,
+control period): :mod:`~compliant_hand.controllers.gains`.
 
 The tracking cost ``J_e = ½ εᵀ M(q) ε`` [J] is computed and returned every step.
 """
@@ -28,6 +34,15 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers.gains import (
+    DEFAULT_CONTROL_DT,
+    DefaultGains,
+    JointModel,
+    default_gains,
+    inertia_diagonal,
+    joint_model,
+    warn_limited,
+)
 from compliant_hand.controllers.model_terms import (
     BUILTIN_TERM_TYPES,
     MODEL_TERMS,
@@ -35,12 +50,22 @@ from compliant_hand.controllers.model_terms import (
     resolve_model_term,
 )
 from compliant_hand.controllers.safety import TargetFilter, per_joint
+from compliant_hand.controllers.watchdog import SensorWatchdog
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
 from compliant_hand.hand_model import HandModel, check_vector
 
+__all__ = [
+    "DEFAULT_CONTROL_DT",
+    "TAU_MODELS",
+    "ControlOutput",
+    "Controller",
+    "Gains",
+    "inertia_diagonal",
+    "pd_gains",
+]
+
 #: The registered model-term names (a live view of :data:`MODEL_TERMS`' keys).
 TAU_MODELS = MODEL_TERMS.keys()
-DEFAULT_CONTROL_DT = 0.001  # [s]: the rate every project plant runs at, used to derive default gains
 
 
 class ControlOutput(NamedTuple):
@@ -84,25 +109,6 @@ class Gains(NamedTuple):
     stiffness: np.ndarray
     damping: np.ndarray
     feedforward: np.ndarray
-
-
-def inertia_diagonal(hand: HandModel) -> np.ndarray:
-    """Largest diagonal of M(q) over a fixed set of configurations (nv,) [kg m²].
-
-    The set is the neutral pose, both joint-limit corners and their midpoint (finite limits
-    only), so gains derived from it are sized for the heaviest pose each joint sees.
-    Armature is included (it is part of Pinocchio's M). The hand's state is restored.
-    """
-    lo, hi = hand.lower, hand.upper
-    lo = np.where(np.isfinite(lo), lo, 0.0)
-    hi = np.where(np.isfinite(hi), hi, 0.0)
-    best = np.zeros(hand.nv)
-    saved_q, saved_v = hand.q.copy(), hand.v.copy()
-    for q in (hand.neutral(), lo, hi, 0.5 * (lo + hi)):
-        hand.update(q)
-        best = np.maximum(best, np.diag(hand.mass_matrix()))
-    hand.update(saved_q, saved_v)
-    return best
 
 
 def pd_gains(
@@ -179,6 +185,10 @@ class Controller(ABC):
             default the model's velocity limits; ``inf`` disables it.
         clip_targets: clip targets to the model's joint limits (default True).
         stale_after: target watchdog timeout [s] (``None`` disables it).
+        sensor_watchdog: the :class:`~compliant_hand.controllers.watchdog.SensorWatchdog`
+            on the measured positions: ``True`` (default settings), ``False``/``None`` (off),
+            or a dict of its keyword options (``frozen_time``, ``frozen_torque``,
+            ``noise_floor``, ``jump_margin``, ``hold_time``, ``ramp_time``, ``gain_floor``).
 
     Raises:
         UnknownNameError: ``tau_model`` is not a registered name nor a term object.
@@ -197,6 +207,7 @@ class Controller(ABC):
         max_target_velocity: float | npt.ArrayLike | None = None,
         clip_targets: bool = True,
         stale_after: float | None = 0.5,
+        sensor_watchdog: bool | dict | None = True,
     ):
         if not isinstance(hand, HandModel):
             raise InvalidParameterError(f"hand must be a HandModel, got {type(hand).__name__}")
@@ -223,6 +234,17 @@ class Controller(ABC):
             max_velocity=per_joint(vmax, nv, "max_target_velocity", allow_inf=True),
             stale_after=stale_after,
         )
+        self.watchdog: SensorWatchdog | None = None
+        if sensor_watchdog:
+            options = sensor_watchdog if isinstance(sensor_watchdog, dict) else {}
+            try:
+                self.watchdog = SensorWatchdog(
+                    nv, effort_limit=self.effort_limit, velocity_limit=hand.velocity_limit, **options
+                )
+            except TypeError as exc:
+                raise InvalidParameterError(f"sensor_watchdog: {exc}") from None
+        self._last_tau = np.zeros(nv)
+        self._have_tau = False
         self._neg_limit = -self.effort_limit
         self._zeros = np.zeros(nv)
         self._zeros.setflags(write=False)
@@ -244,6 +266,9 @@ class Controller(ABC):
         self.saturation_count = 0
         self.saturated_steps = 0
         self.steps = 0
+        self._have_tau = False
+        if self.watchdog is not None:
+            self.watchdog.reset()
         self._reset()
         self._started = True
 
@@ -315,6 +340,9 @@ class Controller(ABC):
         e_dot = v if v_d is None else v - v_d
         eps = e_dot + self.pi * e
         cost = 0.5 * float(eps @ M @ eps)
+        wd = self.watchdog
+        if wd is not None:
+            wd.check(q, dt, self._last_tau if self._have_tau else None)
         tau_m = self.model_term(hand, M, e, e_dot, v_d, a_des, self.pi)
         if self._check_term and (type(tau_m) is not np.ndarray or tau_m.shape != self._shape):
             raise InvalidStateError(
@@ -323,6 +351,9 @@ class Controller(ABC):
             )
         self.advance(e, e_dot, eps, dt, M)
         K, D, ff = self.gains()
+        if wd is not None and wd.active:  # flagged joints: gains ramp to the watchdog's floor
+            scale = wd.scale
+            K, D, ff = K * scale, D * scale, ff * scale
         raw = tau_m - ff
         raw -= K * e
         raw -= D * e_dot
@@ -332,6 +363,8 @@ class Controller(ABC):
         tau = np.minimum(raw, self.effort_limit)
         np.maximum(tau, self._neg_limit, out=tau)
         sat = tau != raw
+        self._last_tau[:] = tau
+        self._have_tau = True
         self.steps += 1
         if sat.any():
             self.saturation_count += int(np.count_nonzero(sat))
@@ -339,11 +372,32 @@ class Controller(ABC):
         return ControlOutput(tau, K, D, ff, cost, tau_m, q_target, sat, raw)
 
     def counters(self) -> dict[str, int]:
-        """Target-filter counters plus ``saturated`` (joint entries) and ``saturated_steps``."""
+        """Target-filter counters, ``saturated`` (entries), ``saturated_steps``, the watchdog's.
+
+        The sensor watchdog adds ``sensor_frozen``, ``sensor_jumps`` (events) and
+        ``sensor_flagged_steps`` (joint-steps).
+        """
         c = self.target_filter.counters()
         c["saturated"] = self.saturation_count
         c["saturated_steps"] = self.saturated_steps
+        if self.watchdog is not None:
+            c.update(self.watchdog.counters())
         return c
+
+    def joint_model(self, control_dt: float = DEFAULT_CONTROL_DT) -> JointModel:
+        """The :class:`~compliant_hand.controllers.gains.JointModel` the default gains are sized from."""
+        return joint_model(self.hand, control_dt, self.effort_limit)
+
+    def _default_gains(
+        self, bandwidth_hz, damping_ratio: float, control_dt: float, bounds=None
+    ) -> DefaultGains:
+        """The rule's defaults for this controller (warns, naming joints, where a bound wins)."""
+        jm = self.joint_model(control_dt)
+        gains = default_gains(
+            jm, bandwidth_hz, damping_ratio, gravity_compensated=self.tau_model != "none", bounds=bounds
+        )
+        warn_limited(gains, f"{self.name} controller on {self.hand.name}", control_dt, stacklevel=4)
+        return gains
 
     def params(self) -> dict:
         """JSON-serialisable parameters of this controller (for result files)."""
@@ -354,6 +408,7 @@ class Controller(ABC):
             "effort_limit": [float(x) if math.isfinite(x) else None for x in self.effort_limit],
             "clip_targets": self.clip_targets,
             "target_filter": self.target_filter.params(),
+            "sensor_watchdog": None if self.watchdog is None else self.watchdog.params(),
         }
         p.update(self._params())
         return p

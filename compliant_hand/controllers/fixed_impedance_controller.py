@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from compliant_hand.controllers.controller import Controller, Gains, inertia_diagonal, pd_gains, per_joint
+from compliant_hand.controllers.controller import Controller, Gains, per_joint
+from compliant_hand.controllers.gains import DEFAULT_CONTROL_DT, default_gains, joint_model
 from compliant_hand.controllers.model_terms import ModelTerm
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model import HandModel
@@ -15,16 +16,26 @@ DEFAULT_IMPEDANCE_BANDWIDTH_HZ = 5.0
 
 
 def default_impedance_gains(
-    hand: HandModel, bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ, damping_ratio: float = 1.0
+    hand: HandModel,
+    bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
+    damping_ratio: float = 1.0,
+    *,
+    control_dt: float = DEFAULT_CONTROL_DT,
+    gravity_compensated: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Compliant default gains (K [N m/rad], D [N m s/rad]), each (nv,).
+    """Compliant default gains (K [N m/rad], D [N m s/rad]), each (nv,), from the whole joint model.
 
-    ``K = m ω²``, ``D = 2 ζ ω m`` with ``ω = 2π·bandwidth_hz`` [rad/s] and m the largest
-    M_ii per joint [kg m²] (:func:`~compliant_hand.controllers.controller.inertia_diagonal`,
-    armature included). An explicit loop of period dt is stable for ``ω·dt`` and ``D·dt/m``
-    well below 2; the values for the Shadow hand are in docs/controllers.md.
+    The rule of :mod:`~compliant_hand.controllers.gains`: the closed loop
+    ``m s² + (b + K_d) s + K_s`` of each joint (m its largest M_ii with armature, b the
+    plant's damping) gets bandwidth ``bandwidth_hz`` and damping ratio ``damping_ratio``,
+    the stiffness holds the friction loss within 0.01 rad, and both stay inside the
+    explicit-loop stability bound at ``control_dt`` and the effort bound. (Without any
+    damping, friction or binding bound this is ``K = m ω²``, ``D = 2 ζ ω m``.)
     """
-    return pd_gains(inertia_diagonal(hand), bandwidth_hz, damping_ratio)
+    gains = default_gains(
+        joint_model(hand, control_dt), bandwidth_hz, damping_ratio, gravity_compensated=gravity_compensated
+    )
+    return gains.stiffness, gains.damping
 
 
 class FixedImpedanceController(Controller):
@@ -39,6 +50,7 @@ class FixedImpedanceController(Controller):
             :func:`default_impedance_gains` at ``bandwidth_hz`` (critically damped).
         damping: K_d diagonal [N m s/rad], scalar or (nv,); default as above.
         bandwidth_hz: bandwidth of the default gains [Hz] (default 5).
+        control_dt: the control period the default gains are sized for [s] (default 1 ms).
         tau_model: a model-term name or object (default ``"gravity"``; see :class:`Controller`).
         **kwargs: the shared options of :class:`Controller` (``pi`` [1/s],
             ``effort_limit`` [N m], ``max_target_velocity`` [rad/s], ``clip_targets``,
@@ -54,6 +66,7 @@ class FixedImpedanceController(Controller):
         stiffness: float | npt.ArrayLike | None = None,
         damping: float | npt.ArrayLike | None = None,
         bandwidth_hz: float = DEFAULT_IMPEDANCE_BANDWIDTH_HZ,
+        control_dt: float = DEFAULT_CONTROL_DT,
         tau_model: str | ModelTerm = "gravity",
         **kwargs,
     ):
@@ -61,8 +74,12 @@ class FixedImpedanceController(Controller):
         if not bandwidth_hz > 0:
             raise InvalidParameterError(f"bandwidth_hz must be > 0 Hz, got {bandwidth_hz!r}")
         self.bandwidth_hz = float(bandwidth_hz)
+        if not (0.0 < control_dt < np.inf):
+            raise InvalidParameterError(f"control_dt must be > 0 [s], got {control_dt!r}")
+        self.control_dt = float(control_dt)
         if stiffness is None or damping is None:
-            k0, d0 = default_impedance_gains(hand, self.bandwidth_hz)
+            defaults = self._default_gains(self.bandwidth_hz, 1.0, self.control_dt)
+            k0, d0 = defaults.stiffness, defaults.damping
         self.stiffness = per_joint(k0 if stiffness is None else stiffness, self.nv, "stiffness")
         self.damping = per_joint(d0 if damping is None else damping, self.nv, "damping")
         zero_ff = np.zeros(self.nv)
@@ -77,6 +94,7 @@ class FixedImpedanceController(Controller):
     def _params(self) -> dict:
         return {
             "bandwidth_hz": self.bandwidth_hz,
+            "control_dt": self.control_dt,
             "stiffness": self.stiffness.tolist(),
             "damping": self.damping.tolist(),
         }

@@ -13,8 +13,10 @@ picked by name from :data:`MODEL_TERMS` or passed directly as ``tau_model=``::
     register_model_term("viscous", ViscousFriction())
     ctrl = FixedImpedanceController(hand, tau_model="viscous")   # or tau_model=ViscousFriction()
 
-Built-in terms: ``"none"`` (0, the seed), ``"gravity"`` (g(q)) and
-``"reference_dynamics"`` (Slotine–Li, ``M q̈_r + C(q, q̇) q̇_r + g``).
+Built-in terms: ``"none"`` (0, the seed), ``"gravity"`` (g(q)),
+``"reference_dynamics"`` (Slotine–Li, ``M q̈_r + C(q, q̇) q̇_r + g``) and
+``"joint_friction"`` (g(q) plus the modelled joint damping and friction along the desired
+velocity).
 """
 
 from __future__ import annotations
@@ -107,14 +109,35 @@ class ReferenceDynamics:
         return M @ qr_ddot + hand.coriolis(copy=False) @ qr_dot + hand.gravity(copy=False)
 
 
+class JointFriction:
+    """Gravity plus the modelled joint damping and friction along the desired velocity [N m].
+
+    ``τ_model = g(q) + b ⊙ v_des + f ⊙ tanh(v_des / v_s)`` with b = ``hand.damping``,
+    f = ``hand.friction`` (MuJoCo's ``frictionloss``) and ``v_s`` = :attr:`smoothing`
+    [rad/s]. It is a feedforward on the *desired* motion: it adds no feedback (so it does
+    not move the explicit-loop stability bound) and is g(q) alone when no ``v_des`` is given.
+    """
+
+    name = "joint_friction"
+    smoothing = 0.01  # [rad/s]
+
+    def __call__(self, hand, M, e, e_dot, v_des, a_des, pi) -> np.ndarray:
+        """``g + b v_des + f tanh(v_des/v_s)`` (nv,) [N m]."""
+        g = hand.gravity()
+        if v_des is None:
+            return g
+        return g + hand.model.damping * v_des + hand.model.friction * np.tanh(v_des / self.smoothing)
+
+
 #: Term types whose output needs no shape check (they return (nv,) by construction).
-BUILTIN_TERM_TYPES = (NoModel, Gravity, ReferenceDynamics)
+BUILTIN_TERM_TYPES = (NoModel, Gravity, ReferenceDynamics, JointFriction)
 
 #: name → model term (the objects ``tau_model="name"`` selects).
 MODEL_TERMS: dict[str, ModelTerm] = {
     "none": NoModel(),
     "gravity": Gravity(),
     "reference_dynamics": ReferenceDynamics(),
+    "joint_friction": JointFriction(),
 }
 
 

@@ -5,14 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from compliant_hand.controllers.controller import (
-    DEFAULT_CONTROL_DT,
-    Controller,
-    Gains,
-    inertia_diagonal,
-    pd_gains,
-    per_joint,
-)
+from compliant_hand.controllers.controller import DEFAULT_CONTROL_DT, Controller, Gains, per_joint
 from compliant_hand.controllers.model_terms import ModelTerm
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model import HandModel
@@ -24,9 +17,12 @@ DEFAULT_POSITION_BANDWIDTH_HZ = 20.0
 class PositionController(Controller):
     """High-gain PD at the torque level, standing in for the seed's position mode.
 
-    ``τ = τ_model − K_p e − K_v ė`` with ``K_p = m ω²``, ``K_v = 2 ζ ω m``,
-    ``ω = 2π·bandwidth_hz`` and m the largest diagonal entry of M(q) per joint
-    (:func:`~compliant_hand.controllers.controller.inertia_diagonal`).
+    ``τ = τ_model − K_p e − K_v ė`` with the default gains of the joint model
+    (:mod:`~compliant_hand.controllers.gains`) at ``ω = 2π·bandwidth_hz``: ``K_p = m ω²``,
+    ``K_v = 2 ζ ω m`` for a joint with no damping, friction or binding bound (m its largest
+    M_ii), the plant's damping counted towards the bandwidth, and, since the servo has no
+    gravity term by default, a stiffness that holds the joint's largest gravity torque (and
+    friction loss) within 0.01 rad.
 
     The torque passes through the same target filter and effort saturation as the two
     impedance controllers (one actuator model for all three), and the same object can
@@ -74,7 +70,10 @@ class PositionController(Controller):
             )
         self.bandwidth_hz = bw
         self.damping_ratio = float(damping_ratio)
-        k, d = pd_gains(inertia_diagonal(hand), bw, self.damping_ratio)
+        self.control_dt = float(control_dt)
+        if kp is None or kv is None:
+            defaults = self._default_gains(bw, self.damping_ratio, self.control_dt)
+            k, d = defaults.stiffness, defaults.damping
         self.kp = per_joint(k if kp is None else kp, self.nv, "kp")
         self.kv = per_joint(d if kv is None else kv, self.nv, "kv")
         zero_ff = np.zeros(self.nv)
@@ -90,6 +89,7 @@ class PositionController(Controller):
         return {
             "bandwidth_hz": self.bandwidth_hz.tolist(),
             "damping_ratio": self.damping_ratio,
+            "control_dt": self.control_dt,
             "kp": self.kp.tolist(),
             "kv": self.kv.tolist(),
         }

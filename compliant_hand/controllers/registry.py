@@ -47,7 +47,15 @@ CONTROLLERS: dict[str, type[Controller]] = {
 }
 
 #: Keyword options every controller accepts (those of :class:`Controller`).
-SHARED_KEYS = ("tau_model", "pi", "effort_limit", "max_target_velocity", "clip_targets", "stale_after")
+SHARED_KEYS = (
+    "tau_model",
+    "pi",
+    "effort_limit",
+    "max_target_velocity",
+    "clip_targets",
+    "stale_after",
+    "sensor_watchdog",
+)
 
 
 def allowed_parameters(name: str) -> list[str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import NamedTuple
 
@@ -11,9 +12,18 @@ import numpy.typing as npt
 
 from compliant_hand.exceptions import InvalidStateError, ModelLoadError
 from compliant_hand.hand_model import HandModel, check_vector
+from compliant_hand.hand_model.mujoco_import import actuator_moments
+from compliant_hand.sim.actuators import (
+    check_replacement,
+    control_bounds,
+    hand_actuators,
+    motor_ranges,
+    motorize_model,
+    require_motors,
+)
 from compliant_hand.sim.contact import Contact
 from compliant_hand.sim.joint_map import JointMap
-from compliant_hand.sim.scene import DEFAULT_TIMESTEP, build_hand_spec
+from compliant_hand.sim.scene import DEFAULT_TIMESTEP, build_hand_spec, no_description_error
 
 
 class HandState(NamedTuple):
@@ -33,13 +43,28 @@ class HandState(NamedTuple):
 class HandSim:
     """A MuJoCo plant of a :class:`HandModel`, indexed in Pinocchio order.
 
+    The hand's actuators are found by what they drive (a hand joint, or a fixed tendon of
+    hand joints), whatever their names; the transmission matrix B (nv × nu, gear and gain
+    included) maps their commands to joint torques, and :meth:`step` solves τ = B·ctrl in
+    the least-squares sense (coupled tendons, unactuated joints).
+
     Args:
         hand: the Pinocchio-side hand (joint order, limits, armature, tip frames).
-        mj_model: a compiled model holding the hand (and possibly task objects). ``None``
-            builds the bare hand with :func:`build_hand_spec`.
+        mj_model: a compiled model holding the hand (and possibly task objects); it is used
+            as it is (copied first when ``replace_actuators`` changes it). ``None`` builds
+            the plant from ``hand.description``: :func:`build_hand_spec` for a URDF or MJCF
+            file, a copy of the compiled model for :meth:`HandModel.from_mujoco`.
         coupling: passed to :func:`build_hand_spec` when ``mj_model`` is ``None``.
         timestep: passed to :func:`build_hand_spec` when ``mj_model`` is ``None`` [s].
         prefix: name prefix of the hand's joints/bodies/actuators inside ``mj_model``.
+        replace_actuators: ``"motor"`` replaces position/velocity actuators by motors on
+            the same joints and tendons (``ctrlrange`` from their force limits).
+
+    Raises:
+        ModelLoadError: no description to build from (a bare ``pinocchio.Model``), an
+            actuator that drives something other than the hand, non-motor actuators without
+            ``replace_actuators="motor"``, no hand actuator, a fingertip frame MuJoCo lacks.
+        JointMapError: the MuJoCo and Pinocchio joint lists differ (both printed).
     """
 
     def __init__(
@@ -50,49 +75,69 @@ class HandSim:
         coupling: str = "none",
         timestep: float = DEFAULT_TIMESTEP,
         prefix: str = "",
+        replace_actuators: str | None = None,
     ):
+        check_replacement(replace_actuators)
         self.hand = hand
-        if mj_model is None:
-            mj_model = build_hand_spec(hand, coupling=coupling, timestep=timestep).compile()
+        desc = hand.description
+        if mj_model is None and desc is not None and desc.kind == "mujoco":
+            mj_model = copy.deepcopy(desc.mj_model)
+            joints = [mj_model.joint(n).id for n in hand.joint_names]
+            mj_model.dof_armature[mj_model.jnt_dofadr[joints]] = hand.armature
+        elif mj_model is None:
+            if desc is None:
+                raise no_description_error(hand)
+            spec = build_hand_spec(
+                hand, coupling=coupling, timestep=timestep, replace_actuators=replace_actuators
+            )
+            mj_model = spec.compile()
+            replace_actuators = None  # done in the spec
+        elif replace_actuators is not None:
+            mj_model = copy.deepcopy(mj_model)
+        self.joint_map = JointMap(
+            hand.joint_names, mj_model, prefix, body_names=[f.name for f in hand.model.frames]
+        )
+        self._actuator_ids = np.array(hand_actuators(mj_model, self.joint_map.dof_index), dtype=int)
+        if self._actuator_ids.size == 0:
+            raise ModelLoadError(
+                "MuJoCo model has no actuator on the hand's joints or tendons (a plant needs motors)"
+            )
+        if replace_actuators == "motor":
+            effort = {
+                int(d): float(e) for d, e in zip(self.joint_map.dof_index, hand.effort_limit, strict=True)
+            }
+            motorize_model(mj_model, self._actuator_ids, motor_ranges(mj_model, self._actuator_ids, effort))
+        require_motors(mj_model, self._actuator_ids)
         self.model = mj_model
         self.data = mujoco.MjData(mj_model)
-        self.joint_map = JointMap(hand.joint_names, mj_model, prefix)
-        self._tip_bodies = []
+        self._tips = []  # (is_site, id) per fingertip frame
         for tip in hand.tip_frames:
             body_id = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, prefix + tip)
-            if body_id < 0:
-                raise ModelLoadError(f"MuJoCo model has no body for fingertip frame {prefix + tip!r}")
-            self._tip_bodies.append(body_id)
-        self._actuator_ids = np.array(
-            [i for i in range(mj_model.nu) if mj_model.actuator(i).name.startswith(prefix + "motor_")],
-            dtype=int,
-        )
-        if self._actuator_ids.size == 0:
-            raise ModelLoadError("MuJoCo model has no hand actuators (named 'motor_*')")
+            site_id = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_SITE, prefix + tip)
+            if body_id < 0 and site_id < 0:
+                raise ModelLoadError(f"MuJoCo model has no body or site for fingertip frame {prefix + tip!r}")
+            self._tips.append((body_id < 0, site_id if body_id < 0 else body_id))
+        self._tip_bodies = [i for is_site, i in self._tips if not is_site]
         self.transmission = self._read_transmission()  # (nv, nu): joint torque = B @ ctrl
         self._ctrl_from_tau = np.linalg.pinv(self.transmission)  # (nu, nv)
-        self.coupling = "none" if np.allclose(np.abs(self.transmission).sum(axis=0), 1.0) else "j0"
-        # Uncoupled motors are a permutation of the joints: index instead of a matrix product.
+        self.actuated = np.abs(self.transmission).sum(axis=1) > 0  # joints some actuator drives
+        single = (self.transmission != 0).sum(axis=0) == 1
+        self.coupling = "none" if bool(single.all()) else "j0"
+        # Unit-gear motors, one per joint: index instead of a matrix product.
         self._ctrl_perm = None
         if self.coupling == "none" and self.transmission.shape[0] == self.transmission.shape[1]:
             if np.array_equal(np.abs(self.transmission), (self.transmission != 0).astype(float)):
                 self._ctrl_perm = np.argmax(self.transmission, axis=0)  # ctrl[a] = tau[perm[a]]
-        self._ctrl_lo = self.model.actuator_ctrlrange[self._actuator_ids, 0] - 1e-12
-        self._ctrl_hi = self.model.actuator_ctrlrange[self._actuator_ids, 1] + 1e-12
+        lo, hi = control_bounds(mj_model, self._actuator_ids)
+        self._ctrl_lo = lo - 1e-12
+        self._ctrl_hi = hi + 1e-12
         self._qpos0 = self.data.qpos.copy()
         self.reset()
 
     def _read_transmission(self) -> np.ndarray:
-        mujoco.mj_forward(self.model, self.data)
-        moment = np.zeros((self.model.nu, self.model.nv))
-        mujoco.mju_sparse2dense(
-            moment,
-            self.data.actuator_moment.reshape(-1),
-            self.data.moment_rownnz,
-            self.data.moment_rowadr,
-            self.data.moment_colind,
-        )
-        return moment[np.ix_(self._actuator_ids, self.joint_map.dof_index)].T.copy()
+        moment = actuator_moments(self.model)
+        gain = self.model.actuator_gainprm[self._actuator_ids, 0]
+        return (moment[np.ix_(self._actuator_ids, self.joint_map.dof_index)] * gain[:, None]).T.copy()
 
     # ------------------------------------------------------------------ state
     @property
@@ -183,8 +228,13 @@ class HandSim:
         mujoco.mj_forward(self.model, self.data)
 
     def fingertip_positions(self) -> np.ndarray:
-        """Fingertip body positions in the world frame, in ``hand.tip_frames`` order (n_tips, 3) [m]."""
-        return self.data.xpos[self._tip_bodies].copy()
+        """Fingertip body (or site) positions, world frame, in ``hand.tip_frames`` order (n_tips, 3) [m]."""
+        if len(self._tip_bodies) == len(self._tips):
+            return self.data.xpos[self._tip_bodies].copy()
+        d = self.data
+        return np.array([d.site_xpos[i] if is_site else d.xpos[i] for is_site, i in self._tips]).reshape(
+            -1, 3
+        )
 
     # ------------------------------------------------------------------ contacts
     def _geom_name(self, geom_id: int) -> str:

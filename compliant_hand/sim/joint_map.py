@@ -22,13 +22,23 @@ class JointMap:
         mj_model: the compiled MuJoCo model.
         prefix: name prefix of the hand's joints in the MuJoCo model (when the hand was
             attached into a scene with one).
+        body_names: the hand's body (frame) names; when given, a MuJoCo joint on one of
+            these bodies that the hand lacks is an error too (a hand whose two joint lists
+            differ, not a task object's joint).
 
     Raises:
-        JointMapError: a joint is missing in MuJoCo, is not one-DoF, or the hand has
-            joints MuJoCo lacks; the message prints both joint lists.
+        JointMapError: a joint is missing in MuJoCo, is not one-DoF, or the MuJoCo hand has
+            joints the hand model lacks; the message prints both joint lists.
     """
 
-    def __init__(self, joint_names: Sequence[str], mj_model: mujoco.MjModel, prefix: str = ""):
+    def __init__(
+        self,
+        joint_names: Sequence[str],
+        mj_model: mujoco.MjModel,
+        prefix: str = "",
+        *,
+        body_names: Sequence[str] | None = None,
+    ):
         self.joint_names = tuple(joint_names)
         mj_names = [mj_model.joint(i).name for i in range(mj_model.njnt)]
         hinge_like = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
@@ -43,6 +53,25 @@ class JointMap:
             raise JointMapError(
                 "Pinocchio", self.joint_names, "MuJoCo", stripped, f"joints missing in MuJoCo: {missing}"
             )
+        if body_names is not None:
+            bodies = {prefix + b for b in body_names}
+            known = set(self.joint_names)
+            extra = [
+                n[len(prefix) :]
+                for i, n in enumerate(mj_names)
+                if n.startswith(prefix)
+                and n[len(prefix) :] not in known
+                and mj_model.body(int(mj_model.jnt_bodyid[i])).name in bodies
+            ]
+            if extra:
+                hand_joints = [n for n in stripped if n in known or n in extra]
+                raise JointMapError(
+                    "Pinocchio",
+                    self.joint_names,
+                    "MuJoCo",
+                    hand_joints,
+                    f"joints of the hand's bodies missing in the Pinocchio model: {extra}",
+                )
         ids = [mj_model.joint(prefix + n).id for n in self.joint_names]
         self.joint_ids = np.array(ids, dtype=int)
         self.qpos_index = mj_model.jnt_qposadr[self.joint_ids].copy()

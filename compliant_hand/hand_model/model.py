@@ -6,11 +6,11 @@ algorithms for one state; afterwards :meth:`mass_matrix`, :meth:`gravity`,
 :meth:`nonlinear_effects`, :meth:`coriolis` and :meth:`fingertip_positions` are cheap
 reads (the last three are computed on first use and cached until the next update).
 
-Joint order is Pinocchio's order (the URDF's depth-first order); every other module
-(controllers, MuJoCo plant, TeachNet) maps to it by joint name.
-
-The module is one idea, a little over the project's 450-line guide: the state object, its
-loaders (URDF, MJCF, Pinocchio, the two shipped hands) and the input checks they share.
+Joint order is Pinocchio's order (the URDF's depth-first order, MuJoCo's order for
+:meth:`HandModel.from_mujoco`); every other module (controllers, MuJoCo plant, TeachNet)
+maps to it by joint name. The loaders (URDF, MJCF, compiled MuJoCo models, Pinocchio, the
+two shipped hands) record the hand's :class:`~compliant_hand.hand_model.description.Description`,
+from which the MuJoCo plant builds the same robot.
 
 Example:
     >>> hand = HandModel.shadow_hand()
@@ -22,99 +22,26 @@ Example:
 from __future__ import annotations
 
 import json
-import math
-import warnings
-import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from compliant_hand import assets
 from compliant_hand.exceptions import InvalidStateError, ModelLoadError, UnknownNameError
+from compliant_hand.hand_model.description import (
+    Description,
+    default_package_dirs,
+)
+from compliant_hand.hand_model.loaders import describe, load_mujoco, load_urdf
+from compliant_hand.hand_model.validation import check_vector
 
 STANDARD_GRAVITY = 9.81  # [m/s^2]
 
-
-def check_vector(value: npt.ArrayLike, size: int, name: str) -> np.ndarray:
-    """Return ``value`` as a finite float64 vector of length ``size`` or raise ``InvalidStateError``.
-
-    Args:
-        value: array-like to validate.
-        size: expected length.
-        name: name used in the error message (e.g. ``"q"``).
-
-    Returns:
-        A new float64 array of shape ``(size,)``.
-    """
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        arr = value.copy()  # fast path: one copy and one finiteness test
-        if math.isfinite(float(arr @ arr)):
-            return arr
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidStateError(f"{name} must be a numeric array of size {size}: {exc}") from None
-    if arr.shape != (size,):
-        raise InvalidStateError(f"{name} must have shape ({size},), got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        bad = np.flatnonzero(~np.isfinite(arr)).tolist()
-        raise InvalidStateError(f"{name} has non-finite entries at indices {bad} (expected size {size})")
-    return arr
-
-
-def balance_urdf_inertias(urdf_text: str, source: str = "<string>") -> tuple[str, list[str]]:
-    """Make every link inertia satisfy the triangle inequality, as MuJoCo's ``balanceinertia`` does.
-
-    A physical rotational inertia has principal moments with ``A + B >= C`` for every
-    permutation. MuJoCo rejects a link that violates it, or (with
-    ``balanceinertia="true"``) replaces its three principal moments by their mean. This
-    applies the same rule to the URDF text, so Pinocchio and MuJoCo use the same inertias.
-
-    Args:
-        urdf_text: URDF XML.
-        source: file name for error messages.
-
-    Returns:
-        The (possibly) modified URDF text and the names of the links that were changed.
-    """
-    try:
-        root = ET.fromstring(urdf_text)
-    except ET.ParseError as exc:
-        raise ModelLoadError(f"{source}: malformed URDF XML: {exc}") from None
-    changed = []
-    for link in root.iter("link"):
-        inertia = link.find("inertial/inertia")
-        if inertia is None:
-            continue
-        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-        v = {k: float(inertia.get(k, "0")) for k in keys}
-        matrix = np.array(
-            [[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]]
-        )
-        moments = np.sort(np.linalg.eigvalsh(matrix))
-        if moments[0] + moments[1] >= moments[2]:
-            continue
-        mean = float(np.trace(matrix) / 3.0)
-        for k in keys:
-            inertia.set(k, repr(mean) if k in ("ixx", "iyy", "izz") else "0.0")
-        changed.append(link.get("name", "?"))
-    if not changed:
-        return urdf_text, []
-    return ET.tostring(root, encoding="unicode"), changed
-
-
-def _read_description(path: Path, kind: str) -> str:
-    if not path.is_file():
-        raise ModelLoadError(f"{kind} file not found: {path}")
-    text = path.read_text()
-    try:
-        ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ModelLoadError(f"{path}: malformed {kind} XML: {exc}") from None
-    return text
+__all__ = ["STANDARD_GRAVITY", "HandModel", "check_vector"]
 
 
 class HandModel:
@@ -126,9 +53,11 @@ class HandModel:
         tip_frames: names of the fingertip frames, in the order
             :meth:`fingertip_positions` returns them. ``None`` takes every frame whose name
             ends in ``"tip"``, in model order.
-        source: where the model came from (a file path, or ``"pinocchio.Model"``), used by
-            the MuJoCo plant to load the same description.
+        source: where the model came from (a file path, or ``"pinocchio.Model"``), for
+            display; a ``.urdf`` path also serves as the description when none is given.
         name: display name.
+        description: what the MuJoCo plant builds the hand from
+            (:class:`~compliant_hand.hand_model.description.Description`); the loaders set it.
 
     Attributes:
         model: the wrapped ``pinocchio.Model``.
@@ -143,13 +72,19 @@ class HandModel:
         source: str | Path = "pinocchio.Model",
         name: str | None = None,
         copy_model: bool = True,
+        description: Description | None = None,
     ):
         if not isinstance(model, pin.Model):
             raise ModelLoadError(f"HandModel needs a pinocchio.Model, got {type(model).__name__}")
-        if model.nq != model.nv:
+        multi = [
+            f"{model.names[j]} ({model.joints[j].shortname()})"
+            for j in range(1, model.njoints)
+            if model.joints[j].nq != 1 or model.joints[j].nv != 1
+        ]
+        if model.nq != model.nv or multi:
             raise ModelLoadError(
                 f"HandModel supports one-DoF joints only (nq == nv); model {model.name!r} has "
-                f"nq={model.nq}, nv={model.nv} (free-flyer or continuous joints?)"
+                f"nq={model.nq}, nv={model.nv}: free-flyer, ball or continuous joints {multi}"
             )
         if model.nv == 0:
             raise ModelLoadError(f"model {model.name!r} has no joints")
@@ -182,6 +117,9 @@ class HandModel:
         self.collision_exclude: list[tuple[str, str]] = []  # link pairs never in contact
         self.coupled_pairs: list[tuple[str, str, str]] = []  # (J1, J2, tendon name) of J0 couplings
         self.balanced_links: list[str] = []  # links whose inertia was balanced on load
+        if description is None and self.source.endswith(".urdf") and Path(self.source).is_file():
+            description = Description("urdf", Path(self.source), default_package_dirs(Path(self.source)))
+        self.description: Description | None = description
         self._updated = False
         self._have_nle = self._have_coriolis = self._have_fk = False
 
@@ -195,6 +133,7 @@ class HandModel:
         tip_frames: Sequence[str] | None = None,
         gravity: npt.ArrayLike | None = None,
         balance_inertia: bool = False,
+        package_dirs: Sequence[str | Path] = (),
         name: str | None = None,
     ) -> HandModel:
         """Build from a URDF file.
@@ -207,46 +146,80 @@ class HandModel:
             gravity: gravity vector in the base frame [m/s^2] (default (0, 0, -9.81)).
             balance_inertia: apply :func:`balance_urdf_inertias` first (warns when a link
                 changes), for descriptions MuJoCo would otherwise reject.
+            package_dirs: folders holding the packages of ``package://`` mesh paths, as
+                Pinocchio's ``package_dirs`` (``ROS_PACKAGE_PATH`` and the URDF's own
+                ancestor folders are searched too); the MuJoCo plant loads the collision
+                meshes (STL, OBJ) from there.
             name: display name.
         """
-        path = Path(path)
-        text = _read_description(path, "URDF")
-        if balance_inertia:
-            text, changed = balance_urdf_inertias(text, str(path))
-            if changed:
-                warnings.warn(
-                    f"{path.name}: inertias of {len(changed)} links violate the triangle inequality and "
-                    f"were replaced by their mean principal moment, as MuJoCo's balanceinertia does: "
-                    f"{', '.join(changed)}",
-                    stacklevel=2,
-                )
-        try:
-            model = pin.buildModelFromXML(text)
-        except (RuntimeError, ValueError) as exc:
-            raise ModelLoadError(f"{path}: Pinocchio could not parse the URDF: {exc}") from None
-        hand = cls(model, tip_frames=tip_frames, source=path, name=name, copy_model=False)
-        if balance_inertia:
-            hand.balanced_links = changed
-        if armature is not None:
-            hand.set_armature(armature)
-        if gravity is not None:
-            hand.set_gravity(gravity)
-        return hand
+        return load_urdf(cls, Path(path), armature, tip_frames, gravity, balance_inertia, package_dirs, name)
 
     @classmethod
-    def from_mjcf(cls, path: str | Path, *, tip_frames: Sequence[str] | None = None) -> HandModel:
-        """Build from an MJCF file through Pinocchio's MJCF parser (armature is read from the file)."""
-        path = Path(path)
-        _read_description(path, "MJCF")
-        try:
-            model = pin.buildModelFromMJCF(str(path))
-        except (RuntimeError, ValueError) as exc:
-            raise ModelLoadError(f"{path}: Pinocchio could not parse the MJCF: {exc}") from None
-        return cls(model, tip_frames=tip_frames, source=path, copy_model=False)
+    def from_mjcf(
+        cls,
+        path: str | Path,
+        *,
+        tip_frames: Sequence[str] | None = None,
+        root: str | None = None,
+        effort_limit: float | npt.ArrayLike | Mapping[str, float] | None = None,
+        name: str | None = None,
+    ) -> HandModel:
+        """Build from an MJCF file: MuJoCo compiles it, then :meth:`from_mujoco` reads the result.
+
+        Includes, defaults, meshes and inertias from geoms are read exactly as MuJoCo reads
+        them; the plant (``HandSim(hand)``) is built from the same file. Arguments as for
+        :meth:`from_mujoco`.
+        """
+        return load_mujoco(
+            cls, Path(path), root=root, tip_frames=tip_frames, effort_limit=effort_limit, name=name
+        )
+
+    @classmethod
+    def from_mujoco(
+        cls,
+        model_or_path: mujoco.MjModel | str | Path,
+        *,
+        root: str | None = None,
+        tip_frames: Sequence[str] | None = None,
+        effort_limit: float | npt.ArrayLike | Mapping[str, float] | None = None,
+        name: str | None = None,
+    ) -> HandModel:
+        """Build the Pinocchio model of a compiled MuJoCo model (or of a file MuJoCo loads).
+
+        Bodies, hinge and slide joints (axes, anchors, ``ref``), the compiled inertias,
+        armature, damping, friction loss, joint ranges, gravity and the effort limits of
+        the actuators are read from MuJoCo (:mod:`~compliant_hand.hand_model.mujoco_import`),
+        so M(q) and C(q, q̇) q̇ + g(q) equal MuJoCo's. Joints are in MuJoCo's order.
+
+        Args:
+            model_or_path: a ``mujoco.MjModel`` (copied; ``HandSim(hand)`` simulates that
+                copy) or an MJCF/URDF file.
+            root: the body whose subtree is the hand (default: every body); needed when
+                the model holds other bodies with free or ball joints (task objects).
+            tip_frames: fingertip frames (default: body frames ending in ``"tip"``, else
+                site frames ending in ``"tip"``).
+            effort_limit: overrides the actuators' limits [N m]: a number, an (nv,)
+                array, or ``{joint name: limit}`` for some joints. Joints left without a
+                limit are named in a warning.
+            name: display name.
+
+        Raises:
+            ModelLoadError: ball or free joints in the subtree (named), no joints, a file
+                MuJoCo cannot compile.
+        """
+        return load_mujoco(
+            cls, model_or_path, root=root, tip_frames=tip_frames, effort_limit=effort_limit, name=name
+        )
 
     @classmethod
     def from_pinocchio(cls, model: pin.Model, *, tip_frames: Sequence[str] | None = None, **kw) -> HandModel:
-        """Wrap a Pinocchio model you already have (it is copied)."""
+        """Wrap a Pinocchio model you already have (it is copied).
+
+        It carries no robot description, so ``HandSim(hand)`` cannot build its plant: pass
+        ``description=`` (or a ``.urdf`` ``source=``), or give ``HandSim`` a compiled
+        ``mujoco.MjModel``, or load the hand with :meth:`from_urdf` / :meth:`from_mjcf` /
+        :meth:`from_mujoco` instead.
+        """
         return cls(model, tip_frames=tip_frames, **kw)
 
     @classmethod
@@ -315,6 +288,11 @@ class HandModel:
         return self.model.damping.copy()
 
     @property
+    def friction(self) -> np.ndarray:
+        """Coulomb friction (MuJoCo ``frictionloss``) from the description (nv,) [N m]."""
+        return self.model.friction.copy()
+
+    @property
     def armature(self) -> np.ndarray:
         """Rotor inertia added to M(q)'s diagonal (nv,) [kg m^2]."""
         return self.model.armature.copy()
@@ -356,6 +334,18 @@ class HandModel:
             raise InvalidStateError(f"armature must be finite and >= 0, got {arm}")
         self.model.armature = arm
         self._updated = False
+
+    def set_effort_limit(self, limit: float | npt.ArrayLike | Mapping[str, float]) -> None:
+        """Set joint torque limits [N m]: a number, an (nv,) array, or ``{joint: limit}`` for some joints."""
+        if isinstance(limit, Mapping):
+            values = self.model.effortLimit.copy()
+            for joint, value in limit.items():
+                values[self.joint_index(joint)] = float(value)
+        else:
+            values = np.broadcast_to(np.asarray(limit, dtype=float), (self.nv,)).copy()
+        if np.isnan(values).any() or (values <= 0).any():
+            raise InvalidStateError(f"effort limits must be > 0 [N m] (inf: none), got {values.tolist()}")
+        self.model.effortLimit = values
 
     def set_gravity(self, gravity: npt.ArrayLike) -> None:
         """Set gravity in the base frame (3,) [m/s^2] (the hand's mounting orientation)."""
@@ -456,19 +446,5 @@ class HandModel:
         return f"HandModel({self.name!r}, nv={self.nv}, tips={list(self.tip_frames)})"
 
     def describe(self) -> str:
-        """A table of the joints: index, name, limits [rad], effort [N m], velocity [rad/s]."""
-        lines = [
-            f"{self.name}: {self.nv} DoF, {len(self.tip_frames)} fingertips ({', '.join(self.tip_frames)})",
-            f"source: {self.source}",
-            f"gravity (base frame): {np.array2string(self.gravity_vector, precision=3)} m/s^2",
-            f"{'#':>3}  {'joint':<14} {'lower':>8} {'upper':>8} {'effort':>7} {'vel':>6} "
-            f"{'damp':>6} {'armature':>9}",
-        ]
-        m = self.model
-        for i, n in enumerate(self.joint_names):
-            lines.append(
-                f"{i:>3}  {n:<14} {m.lowerPositionLimit[i]:>8.4f} {m.upperPositionLimit[i]:>8.4f} "
-                f"{m.effortLimit[i]:>7.3g} {m.velocityLimit[i]:>6.3g} {m.damping[i]:>6.3g} "
-                f"{m.armature[i]:>9.2e}"
-            )
-        return "\n".join(lines)
+        """A table of the joints: index, name, limits, effort, velocity, damping, friction, armature."""
+        return describe(self)
