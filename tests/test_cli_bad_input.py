@@ -235,24 +235,27 @@ def test_train_function_refuses_fewer_frames_than_a_batch(tmp_path):
     from compliant_hand.exceptions import InvalidParameterError
     from compliant_hand.io import atomic_save_npz
     from compliant_hand.vision import TEACHNET_JOINTS
+    from compliant_hand.vision.dataset import DATA_VERSION, ROBOT_VIEWS
     from compliant_hand.vision.render import PREPROCESS_VERSION
     from compliant_hand.vision.train import train
 
     n = 20
     shard = {
         "human": np.zeros((n, 100, 100), np.uint8),
-        "robot": np.zeros((n, 100, 100), np.uint8),
+        "robot": np.zeros((n, ROBOT_VIEWS, 100, 100), np.uint8),
         "joints": np.zeros((n, 22), np.float32),
         "subject": np.full(n, 2, np.int32),
         "keypoints": np.zeros((n, 21, 3), np.float32),
-        "camera": np.zeros((n, 6), np.float32),
+        "camera": np.zeros((n, ROBOT_VIEWS, 6), np.float32),
         "tip_error": np.zeros(n, np.float32),
+        "data_version": np.array(DATA_VERSION),
     }
     atomic_save_npz(tmp_path / "s2.npz", **shard)
     atomic_save_npz(tmp_path / "s1.npz", **dict(shard, subject=np.full(n, 1, np.int32)))
     manifest = {
         "joints": list(TEACHNET_JOINTS),
         "preprocess": PREPROCESS_VERSION,
+        "data_version": DATA_VERSION,
         "shards": {
             "1": {"split": "val", "frames": n, "file": "s1.npz"},
             "2": {"split": "train", "frames": n, "file": "s2.npz"},

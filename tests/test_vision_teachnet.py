@@ -177,8 +177,49 @@ def test_metrics_acc_uses_the_max_joint_error():
     pred[2, :] = 0.05
     pred[3, 0] = 0.35
     m = metrics(pred, target)
-    assert m["acc"] == {"0.1": 0.5, "0.2": 0.75, "0.3": 0.75, "0.4": 1.0}
+    assert m["acc"] == {"0.1": 0.5, "0.15": 0.5, "0.2": 0.75, "0.25": 0.75, "0.3": 0.75, "0.4": 1.0}
     assert m["per_joint_mae"]["rh_FFJ4"] == pytest.approx((0.05 + 0.35) / 4)
+    c = m["curves"]  # TeachNet's curves over 0-0.4 rad
+    assert c["thresholds"][0] == 0.0 and c["thresholds"][-1] == 0.4 and len(c["thresholds"]) == 41
+    i = c["thresholds"].index(0.2)
+    assert c["max_error"][i] == 0.75 and c["max_error"][0] == 0.0
+    # mean-error curve: frame means 0, 0.15/22, 0.05, 0.35/22 -> all < 0.06
+    assert c["mean_error"][c["thresholds"].index(0.06)] == 1.0
+    assert c["mean_error"][c["thresholds"].index(0.05)] == 0.75
+    assert all(a <= b for a, b in zip(c["max_error"], c["mean_error"], strict=True))
+
+
+def test_curves_are_plotted(tmp_path):
+    from compliant_hand.vision.curves import plot
+
+    rng = np.random.default_rng(0)
+    m = metrics(rng.normal(0, 0.1, (50, 22)), np.zeros((50, 22)))
+    paths = plot({"a": m, "b": m}, tmp_path / "e")
+    assert [p.name for p in paths] == ["e_max_error.png", "e_mean_error.png", "e_per_joint.png"]
+    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in paths)
+
+
+def test_consistency_mask_and_pair_augmentation(ranges):
+    from compliant_hand.vision.views import augment_pairs, pick_views
+
+    torch.manual_seed(0)
+    net = TeachNet(*ranges)
+    h, r, t = torch.rand(6, 1, 100, 100), torch.rand(6, 1, 100, 100), torch.rand(6, 22)
+    none = torch.zeros(6, dtype=torch.bool)
+    assert float(net.losses(h, r, t, cons_mask=none)["cons"].detach()) == 0.0
+    mask = torch.tensor([True, False, True, False, False, False])
+    net.eval()  # BN in eval: the per-sample embeddings do not depend on the batch
+    full = net.losses(h[mask], r[mask], t[mask])["cons"]
+    assert torch.allclose(net.losses(h, r, t, cons_mask=mask)["cons"], full, atol=1e-6)
+    gen = torch.Generator().manual_seed(0)
+    k = pick_views(1000, 3, gen)
+    assert set(k.tolist()) == {0, 1, 2} and 0.4 < float((k == 0).float().mean()) < 0.6
+    img = torch.ones(4, 1, 100, 100)
+    img[:, :, 40:60, 45:55] = -0.2  # a "hand" on background +1
+    ha, ra = augment_pairs(img.clone(), img.clone(), gen)
+    assert ha.shape == img.shape and float(ha[:, :, :5, :5].min()) > 0.999  # background stays +1
+    # the same warp on both images (the human one also gets a depth offset/scale)
+    assert (ha < 0.999).float().sub((ra < 0.999).float()).abs().mean() < 0.01
 
 
 @pytest.mark.skipif(not SHIPPED.exists(), reason="shipped checkpoint not present")
@@ -197,6 +238,25 @@ def test_shipped_checkpoint_beats_stated_error_on_committed_test_set():
     assert bmeta["model"] == "human_only"
     mb = metrics(predict(base, data["human"]), data["joints"])
     assert np.isfinite(mb["mean"])
+
+
+TESTSET_V3 = Path(__file__).resolve().parent / "data" / "teachnet_testset_v3.npz"
+# Stated bound for the shipped checkpoint on the committed data-v3 held-out set (320 frames,
+# 8 held-out subjects, pose prior v3): measured 0.131 rad (README), bound = measured + margin.
+SHIPPED_MAX_MEAN_ERROR_V3 = 0.15  # [rad]
+
+
+@pytest.mark.skipif(not SHIPPED.exists(), reason="shipped checkpoint not present")
+def test_shipped_checkpoint_on_committed_v3_test_set():
+    from compliant_hand.vision.dataset import DATA_VERSION
+    from compliant_hand.vision.train import predict
+
+    data = load_npz(TESTSET_V3)
+    assert str(data["data_version"]) == DATA_VERSION
+    assert np.all(data["subject"] % 10 == 0) and len(np.unique(data["subject"])) == 8  # held out
+    net, _ = load_checkpoint(SHIPPED)
+    m = metrics(predict(net, data["human"]), data["joints"])
+    assert m["mean"] <= SHIPPED_MAX_MEAN_ERROR_V3, m["mean"]
 
 
 @pytest.mark.parametrize(

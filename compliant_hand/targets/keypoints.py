@@ -80,3 +80,33 @@ def human_pose_from_shadow(hand, q: np.ndarray, *, refine: int = 0, retargeter=N
             q_now = retargeter.retarget(hh.keypoints(shape, pose), q_init=q_now).q
             pose = np.clip(pose + (q[joints] - q_now[joints]) / gains, hh.POSE_LOWER, hh.POSE_UPPER)
     return pose
+
+
+def task_human_poses(tasks=None) -> tuple[dict, dict]:
+    """The tasks' key poses as Shadow and human poses, for the TeachNet task-pose test set.
+
+    Returns ``({task: (shadow poses (K, nv), human poses (K, 20), hand)}, {task: reason})``:
+    every *distinct* pose of ``make_task(name).reference.poses`` for each task of ``tasks``
+    (default: all registered), converted with :func:`human_pose_from_shadow` (4 refinement
+    steps); a task whose scenario does not load is skipped, with the reason.
+    """
+    from compliant_hand.scenarios import ALL_TASKS, make_task
+    from compliant_hand.vision.retarget import Retargeter
+
+    out, skipped = {}, {}
+    retargeter = None
+    for name in tasks or ALL_TASKS:
+        try:
+            task = make_task(name)
+        except Exception as exc:  # a scenario that does not load right now: reported, not fatal
+            skipped[name] = f"{type(exc).__name__}: {exc}"
+            continue
+        if retargeter is None:
+            retargeter = Retargeter(task.hand)
+        poses: list[np.ndarray] = []
+        for q in np.asarray(task.reference.poses, float):
+            if not any(np.allclose(q, p, atol=1e-6) for p in poses):
+                poses.append(q)
+        human = [human_pose_from_shadow(task.hand, q, refine=4, retargeter=retargeter) for q in poses]
+        out[name] = (np.array(poses), np.array(human), task.hand)
+    return out, skipped

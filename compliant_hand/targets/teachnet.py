@@ -15,6 +15,10 @@ Contract (what a scenario can rely on)
   fixed operating camera (with sensor noise), preprocessed, and the human branch of
   TeachNet predicts the 22 finger joints. Between ticks the last frame's result is held
   (no rendering, no inference), exactly like a 30 Hz camera feeding a 1 kHz controller.
+  With ``latency_s`` > 0 the result of the frame captured at ``t_k`` becomes available
+  only at ``t_k + latency_s`` (simulated time); until then the previous frame's result is
+  returned (``None`` before the first frame is ready). ``latency_s=0`` (the default of
+  this class): available at once.
 * Return value: ``np.ndarray`` (hand.nq,) in **HandModel joint order**, wrist joints
   (``*WRJ*``) held at 0, finger joints mapped from TeachNet's order BY NAME; values are
   the raw network output [rad] (NOT clipped: the caller's TargetFilter clips to the
@@ -50,6 +54,18 @@ if TYPE_CHECKING:
     from compliant_hand.vision.render import HumanRenderer
 
 _KEY_POSES: dict[tuple[str, int], np.ndarray] = {}
+#: rng stream of the per-trial draws of :class:`RenderedTeachNetSource`
+TRIAL_STREAM = 0x7EAC4
+#: the dataset seed and its held-out (test-split) subjects the trials draw a hand from
+#: (data v3: 320 subjects, ``id % 10 == 0`` is the test split; never trained on)
+DATA_SEED = 0
+HELD_OUT_SUBJECTS = tuple(range(0, 320, 10))
+CAMERA_SHIFT_M = 0.02
+CAMERA_ANGLE_DEG = 5.0
+#: vision latency [s] when the sidecar has no ``vision_latency_ms``: the sum of the
+#: uncontended benchmarks/bench_teachnet.py medians on the 2-core CPU (render 2.9 ms +
+#: preprocess 0.2 ms + inference 1.6 ms, + sensor noise), rounded up to 6 ms
+DEFAULT_LATENCY_S = 0.006
 
 
 class TeachNetTargetSource:
@@ -68,6 +84,7 @@ class TeachNetTargetSource:
         noise: bool = True,
         seed: int = 0,
         threads: int = 2,
+        latency_s: float = 0.0,
     ):
         import torch
 
@@ -78,6 +95,9 @@ class TeachNetTargetSource:
 
         if not rate > 0:
             raise InvalidParameterError(f"rate must be > 0 Hz, got {rate}")
+        if not (np.isfinite(latency_s) and latency_s >= 0):
+            raise InvalidParameterError(f"latency_s must be >= 0 [s], got {latency_s}")
+        self.latency_s = float(latency_s)
         torch.set_num_threads(max(1, min(int(threads), 2)))
         self._torch, self._hh, self._R = torch, hh, R
         self.hand = hand if hand is not None else HandModel.shadow_hand()
@@ -98,6 +118,7 @@ class TeachNetTargetSource:
         self._next_tick = 0  # index of the next camera frame
         self._last_t = -np.inf
         self._held: np.ndarray | None = None
+        self._pending: list[tuple[float, np.ndarray | None]] = []  # (ready time, result)
         self.frames = 0
         self.no_hand = 0
         self.last_image: np.ndarray | None = None
@@ -155,9 +176,11 @@ class TeachNetTargetSource:
             depth = self._renderer.render(kp, self.camera)
             if self.noise:
                 depth = self._R.add_sensor_noise(depth, self._rng)
-            self._held = self._infer(self._R.preprocess(depth))
+            self._pending.append((t + self.latency_s, self._infer(self._R.preprocess(depth))))
             self.last_latency_s = time.perf_counter() - t0
             self._next_tick = int(np.floor(t * self.rate + 1e-9)) + 1
+        while self._pending and self._pending[0][0] <= t + 1e-12:
+            self._held = self._pending.pop(0)[1]
         return None if self._held is None else self._held.copy()
 
     def params(self) -> dict[str, Any]:  # noqa: D102
@@ -166,6 +189,7 @@ class TeachNetTargetSource:
             "checkpoint": self.checkpoint.name,
             "rate_hz": self.rate,
             "seed": self.seed,
+            "latency_s": self.latency_s,
         }
 
 
@@ -179,17 +203,57 @@ class RenderedTeachNetSource:
     at the task's initial pose (the seed fixes the wrist). A frame without a hand in
     range is a missing frame (None).
 
+    What varies with the trial ``seed`` (each drawn from ``default_rng([TRIAL_STREAM, seed])``,
+    so the same seed gives the same targets):
+
+    * the demonstrator's hand shape: one of the held-out (test-split) subjects of the
+      dataset, :data:`HELD_OUT_SUBJECTS` (id % 10 == 0), drawn exactly as the dataset draws it;
+    * the camera pose: the operating camera with its look-at point moved by U(±2 cm) per
+      axis, its distance by U(±2 cm), azimuth and elevation by U(±5°);
+    * the sensor-noise stream.
+
+    The vision stage's latency (render + preprocess + inference) is applied in simulated
+    time: frame k, captured at its camera tick t_k, becomes the target at t_k + latency.
+    The latency is a constant measured once on this machine with
+    ``benchmarks/bench_teachnet.py`` and stored in the checkpoint sidecar
+    (``vision_latency_ms``; :data:`DEFAULT_LATENCY_S` if the sidecar has none), so trials
+    are reproducible (a wall-clock measurement per frame would not be).
+
     Args:
         task: the running :class:`~compliant_hand.scenarios.task.Task`.
         checkpoint: TeachNet safetensors file (default: the shipped one).
-        seed: seeds the depth sensor noise.
+        seed: the trial seed (subject, camera jitter, sensor noise).
+        latency_s: override the vision latency [s] (default: the sidecar's).
     """
 
     name = "teachnet"
 
-    def __init__(self, task, checkpoint=None, *, seed: int = 0):
+    def __init__(self, task, checkpoint=None, *, seed: int = 0, latency_s: float | None = None):
+        from compliant_hand.vision import human_hand as hh
+        from compliant_hand.vision import render as R
+
         self.task = task
-        self.source = TeachNetTargetSource(checkpoint, task.hand, seed=seed)
+        self.seed = int(seed)
+        rng = np.random.default_rng([TRIAL_STREAM, self.seed & 0xFFFFFFFF])
+        self.subject = int(HELD_OUT_SUBJECTS[int(rng.integers(len(HELD_OUT_SUBJECTS)))])
+        shape = hh.HandShape.sample(np.random.default_rng([DATA_SEED, self.subject]))
+        d_look = rng.uniform(-CAMERA_SHIFT_M, CAMERA_SHIFT_M, 3)
+        base = R.Camera()
+        self.camera = R.Camera(
+            lookat=tuple(np.asarray(base.lookat) + d_look),
+            distance=float(base.distance + rng.uniform(-CAMERA_SHIFT_M, CAMERA_SHIFT_M)),
+            azimuth=float(base.azimuth + rng.uniform(-CAMERA_ANGLE_DEG, CAMERA_ANGLE_DEG)),
+            elevation=float(base.elevation + rng.uniform(-CAMERA_ANGLE_DEG, CAMERA_ANGLE_DEG)),
+        )
+        self.noise_seed = int(rng.integers(2**31))
+        self.source = TeachNetTargetSource(
+            checkpoint, task.hand, seed=self.noise_seed, camera=self.camera, shape=shape
+        )
+        if latency_s is None:
+            latency_s = float(self.source.meta.get("vision_latency_ms", 1000 * DEFAULT_LATENCY_S)) / 1000.0
+        if not (np.isfinite(latency_s) and latency_s >= 0):
+            raise InvalidParameterError(f"latency_s must be >= 0 [s], got {latency_s}")
+        self.source.latency_s = float(latency_s)
         self._held_joints = np.array(
             [i for i, n in enumerate(task.hand.joint_names) if "WRJ" in n], dtype=int
         )
@@ -207,11 +271,11 @@ class RenderedTeachNetSource:
         self.human_poses = _KEY_POSES[key]  # (K, 20), at task.reference.times
 
     def reset(self) -> None:
-        """Start an episode (forget the held camera frame)."""
+        """Start an episode (forget the held camera frame; restart this trial's noise stream)."""
         self.source.reset()
 
     def __call__(self, t: float) -> np.ndarray | None:
-        """Target at time ``t`` [s]: TeachNet's prediction of the latest frame, None if no hand."""
+        """Target at time ``t`` [s]: TeachNet's prediction of the latest ready frame, None if none."""
         pose = minimum_jerk(self.task.reference.times, self.human_poses, t)
         q = self.source.target(pose, t)
         if q is None:
@@ -222,4 +286,13 @@ class RenderedTeachNetSource:
 
     def params(self) -> dict:
         """JSON-serialisable description for result files."""
-        return {"name": self.name, "rate_hz": float(self.source.rate)}
+        return {
+            "name": self.name,
+            "rate_hz": float(self.source.rate),
+            "seed": self.seed,
+            "subject": self.subject,
+            "camera": [round(float(v), 5) for v in self.camera.as_array()],
+            "noise_seed": self.noise_seed,
+            "latency_s": self.source.latency_s,
+            "checkpoint": self.source.checkpoint.name,
+        }

@@ -3,7 +3,8 @@
 Synthetic paired human/robot depth data, the two-branch network, training, evaluation
 and an image-driven target source.
 
-``human_hand``, ``render`` and ``retarget`` are torch-free; ``teachnet``, ``train``,
+``human_hand``, ``pose_prior``, ``render``, ``retarget``, ``task_poses``, ``curves`` and the
+rendering half of ``views`` are torch-free; ``teachnet``, ``train``,
 ``evaluate``, ``dataset`` (training side) and ``source`` need the ``vision`` extra (torch,
 safetensors). Nothing here is imported by the core package.
 """

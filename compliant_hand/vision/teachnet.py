@@ -120,8 +120,12 @@ class TeachNet(nn.Module):
         """Joint angles (B, 22) [rad] from the human branch."""
         return self.to_rad(self.human(human)[1])
 
-    def losses(self, human, robot, target, w_cons: float = 1.0) -> dict:
-        """TeachNet's losses for one batch (dict of scalars; ``total`` is their sum)."""
+    def losses(self, human, robot, target, w_cons: float = 1.0, cons_mask=None) -> dict:
+        """TeachNet's losses for one batch (dict of scalars; ``total`` is their sum).
+
+        ``cons_mask`` (B,) bool: the samples whose robot image is from the human image's
+        camera; the consistency loss is averaged over those only (default: all).
+        """
         e_h, y_h = self.human(human)
         q_h = self.to_rad(y_h)
         out = {"joint_h": torch.mean((q_h - target) ** 2), "phys_h": self._hinge(q_h)}
@@ -130,7 +134,11 @@ class TeachNet(nn.Module):
             q_r = self.to_rad(y_r)
             out["joint_r"] = torch.mean((q_r - target) ** 2)
             out["phys_r"] = self._hinge(q_r)
-            out["cons"] = w_cons * torch.mean((e_h - e_r.detach()) ** 2)
+            d2 = ((e_h - e_r.detach()) ** 2).mean(dim=1)
+            if cons_mask is not None:
+                m = cons_mask.to(d2.dtype)
+                d2 = d2 * m * (len(m) / m.sum().clamp(min=1.0))
+            out["cons"] = w_cons * d2.mean()
         out["total"] = sum(out.values())
         return out
 

@@ -4,9 +4,13 @@
 
 * Adam (lr 1e-3, cosine decay to 5 % over the run), batch 64, CPU, ``torch.set_num_threads``
   at most 2 by default.
-* Human images only are augmented: one random depth offset added to all hand pixels
-  (the original's augmentation without the in-plane rotation, since our camera stays
-  upright), plus a random shift of up to 4 px.
+* Data v3 (several robot views per pair): each sample's robot image is view 0 (the human
+  image's camera) with probability 1/2, else one of the other views; the consistency loss
+  is taken on the view-0 samples only. Augmentation
+  (:func:`~compliant_hand.vision.views.augment_pairs`): one in-plane rotation (±30°),
+  scale and shift per sample on the human image and its robot image, plus a depth offset
+  and depth-range scale of the human hand pixels. Data v2 (one view) keeps the old
+  augmentation (:func:`augment`: depth offset, shift of up to 4 px).
 * After every epoch: validation MAE on the held-out *validation subjects*, ``last.*``
   (full fp32 model + Adam state, safetensors + JSON: the resume point) and, when the
   validation MAE improved, ``best.safetensors`` + ``best.json`` (fp16, the deliverable).
@@ -37,6 +41,7 @@ from compliant_hand.vision.teachnet import (
 
 BATCH = 64
 LR = 1e-3
+TRAINABLE_VERSIONS = ("teachnet-synth-v2", "teachnet-synth-v3")
 
 
 def joint_ranges(hand=None) -> tuple[np.ndarray, np.ndarray]:
@@ -134,6 +139,10 @@ def train(
             "make more with `compliant-hand teachnet dataset --pairs N`"
         )
     va = load_split(data, "val")
+    if str(tr["manifest_version"]) not in TRAINABLE_VERSIONS:
+        raise ModelLoadError(
+            f"{data}: data version {tr['manifest_version']}, this code trains on {TRAINABLE_VERSIONS}"
+        )
     if str(tr["manifest_preprocess"]) != PREPROCESS_VERSION:
         raise ModelLoadError(
             f"{data}: made with preprocessing {tr['manifest_preprocess']}, expected {PREPROCESS_VERSION}"
@@ -156,6 +165,12 @@ def train(
         "train_frames": n,
         "w_cons": w_cons,
     }
+    robot_np = tr["robot"]
+    views = 1 if robot_np.ndim == 3 else int(robot_np.shape[1])
+    if views > 1:
+        from compliant_hand.vision.views import AUGMENT_VERSION
+
+        config.update(views=views, augment=AUGMENT_VERSION, data_version=str(tr["manifest_version"]))
     meta: dict[str, Any] = {
         "config": config,
         "epoch": 0,
@@ -172,7 +187,7 @@ def train(
             )
         meta = old
     human_all = torch.from_numpy(tr["human"])
-    robot_all = torch.from_numpy(tr["robot"])
+    robot_all = torch.from_numpy(robot_np)
     target_all = torch.from_numpy(tr["joints"]).float()
     for epoch in range(meta["epoch"], epochs):
         t0 = time.time()
@@ -190,14 +205,23 @@ def train(
             for g in opt.param_groups:
                 g["lr"] = LR * (0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * step / total_steps)))
             idx = perm[b * BATCH : (b + 1) * BATCH]
-            h = augment(to_tensor(human_all[idx].numpy()), gen)
-            r = to_tensor(robot_all[idx].numpy())
-            losses = net.losses(h, r, target_all[idx], w_cons=w_cons)
+            if views > 1:
+                from compliant_hand.vision.views import augment_pairs, pick_views
+
+                view = pick_views(len(idx), views, gen)
+                h, r = augment_pairs(
+                    to_tensor(human_all[idx].numpy()), to_tensor(robot_all[idx, view].numpy()), gen
+                )
+                losses = net.losses(h, r, target_all[idx], w_cons=w_cons, cons_mask=view == 0)
+            else:
+                h = augment(to_tensor(human_all[idx].numpy()), gen)
+                r = to_tensor(robot_all[idx].numpy())
+                losses = net.losses(h, r, target_all[idx], w_cons=w_cons)
             opt.zero_grad(set_to_none=True)
             losses["total"].backward()
             opt.step()
             for k, v in losses.items():
-                sums[k] = sums.get(k, 0.0) + float(v)
+                sums[k] = sums.get(k, 0.0) + float(v.detach())
             if progress and b % 10 == 0:
                 bar.set_postfix(loss=f"{float(losses['total']):.4f}")
         pred = predict(net, va["human"])
