@@ -98,3 +98,92 @@ def hold_time(times: npt.ArrayLike, positions: npt.ArrayLike, t_release: float, 
     moved = np.linalg.norm(p - p[0], axis=1) > max_slip
     end = t[np.argmax(moved)] if moved.any() else t[-1]
     return float(end - t[0])
+
+
+def moving_average(x: npt.ArrayLike, window: int) -> np.ndarray:
+    """Centred moving average over ``window`` samples (edges: the mean of the samples present)."""
+    x = np.asarray(x, float)
+    window = max(1, int(window))
+    if x.size == 0 or window == 1:
+        return x.copy()
+    kernel = np.ones(window)
+    num = np.convolve(x, kernel, mode="same")
+    den = np.convolve(np.ones_like(x), kernel, mode="same")
+    return num / den
+
+
+def velocity_reversals(times: npt.ArrayLike, x: npt.ArrayLike, min_speed: float, smooth: int = 5) -> int:
+    """How often the velocity of ``x`` changes sign while moving faster than ``min_speed``.
+
+    The velocity is the finite difference of ``x`` smoothed over ``smooth`` samples; samples
+    slower than ``min_speed`` (a dead band, e.g. 0.05 rad/s) are skipped, so a motion that
+    stops and goes on in the same direction is not a reversal. A smooth opening has 0.
+    """
+    t, x = np.asarray(times, float), np.asarray(x, float)
+    if t.size < 3:
+        return 0
+    v = moving_average(np.gradient(x, t), smooth)
+    signs = np.sign(v[np.abs(v) > min_speed])
+    return int(np.count_nonzero(signs[1:] != signs[:-1])) if signs.size else 0
+
+
+def rms_jerk(times: npt.ArrayLike, x: npt.ArrayLike, smooth: int = 5) -> float:
+    """RMS of the third time derivative of ``x`` (smoothed over ``smooth`` samples at each step).
+
+    The few samples at each end, where the differences are one-sided, are left out.
+    """
+    t, x = np.asarray(times, float), np.asarray(x, float)
+    if t.size < 4:
+        return 0.0
+    d = x
+    for _ in range(3):
+        d = moving_average(np.gradient(d, t, edge_order=2), smooth)
+    trim = 3 * (1 + max(1, int(smooth)) // 2)  # one-sided differences at the ends: left out
+    inner = d[trim:-trim] if d.size > 2 * trim + 1 else d
+    return float(np.sqrt(np.mean(inner**2)))
+
+
+def high_frequency_rms(x: npt.ArrayLike, window: int) -> float:
+    """RMS of ``x`` minus its ``window``-sample moving average: the oscillation on top of the trend."""
+    x = np.asarray(x, float)
+    if x.size == 0:
+        return 0.0
+    return float(np.sqrt(np.mean((x - moving_average(x, window)) ** 2)))
+
+
+def short_breaks(in_contact: npt.ArrayLike, max_gap: int) -> int:
+    """Contact chatter: breaks of a contact that re-form within ``max_gap`` samples.
+
+    Args:
+        in_contact: (T,) or (T, K) booleans, one column per contact region, per step.
+        max_gap: a break of at most this many samples followed by re-contact counts.
+    """
+    c = np.asarray(in_contact, bool)
+    if c.ndim == 1:
+        c = c[:, None]
+    count = 0
+    for col in c.T:
+        edges = np.diff(col.astype(int))
+        breaks, makes = np.flatnonzero(edges == -1), np.flatnonzero(edges == 1)
+        for b in breaks:
+            later = makes[makes > b]
+            if later.size and later[0] - b <= max_gap:
+                count += 1
+    return count
+
+
+def fraction_in_contact(times: npt.ArrayLike, contact_times: npt.ArrayLike, t_start: float) -> float:
+    """Fraction of the logged samples at or after ``t_start`` that have a contact row.
+
+    Args:
+        times: the logged sample times (T,) [s].
+        contact_times: the times of the contact rows of one region (any number per sample) [s].
+        t_start: start of the window [s].
+    """
+    t = np.asarray(times, float)
+    n = int(np.sum(t >= t_start - 1e-9))
+    if n == 0:
+        return 0.0
+    ct = np.asarray(contact_times, float)
+    hit = np.unique(ct[ct >= t_start - 1e-9])
+    return float(min(1.0, hit.size / n))

@@ -29,7 +29,7 @@ from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hooks import EpisodeHook, EpisodeObserver
 from compliant_hand.results import EpisodeLog
 from compliant_hand.scenarios.success import task_metrics
-from compliant_hand.scenarios.task import Task
+from compliant_hand.scenarios.task import REGIONS, Task
 from compliant_hand.sim import Contact
 from compliant_hand.targets import ScriptedSource, TargetSource
 
@@ -56,9 +56,17 @@ class EpisodeRecorder:
 
     The log holds the arrays of :data:`LOG_KEYS` (one row per logged sample) plus one row
     per hand contact at each logged sample: ``contact_t`` [s], ``contact_body`` (hand
-    link, MuJoCo body id), ``contact_other`` (the touched body), ``contact_pos`` (world
-    [m]), ``contact_pos_obj`` (in the first object's frame [m]), ``contact_force``
-    (normal force [N]) and ``contact_fvec`` (force on the hand link, world frame [N]).
+    link, MuJoCo body id), ``contact_region`` (its finger: index into
+    ``meta["contact_regions"]`` = TH, FF, MF, RF, LF, palm), ``contact_other`` (the touched
+    body), ``contact_on_object`` (1: an object, 0: scenery), ``contact_pos`` (world [m]),
+    ``contact_pos_obj`` (in the first object's frame [m]), ``contact_force`` (normal force
+    [N]) and ``contact_fvec`` (force on the hand link, world frame [N]); body names are in
+    ``meta["body_names"]``. ``force_object`` and ``force_scenery`` (T, 6) hold, at each
+    logged sample, each region's summed normal force on the objects and on the scenery [N].
+
+    Every control step (not only the logged ones) feeds the force metrics
+    (:meth:`metrics`): per region and step, the normal forces of its contacts with the
+    objects, and with the scenery, are summed.
     """
 
     def __init__(self, task: Task):
@@ -68,10 +76,20 @@ class EpisodeRecorder:
         self.logs: dict[str, list] = {k: [] for k in LOG_KEYS}
         self.rows: list[tuple] = []
         self.forces: list[float] = []  # every contact's normal force, at every step
+        self.step_times: list[float] = []
+        self.region_forces: list[np.ndarray] = []  # per step: (2, 6) object / scenery per region
+        self._current = np.zeros((2, len(REGIONS)))
 
-    def add_contacts(self, contacts: Sequence[Contact]) -> None:
-        """Account the normal forces of this step's hand contacts."""
+    def add_contacts(self, contacts: Sequence[Contact], t: float | None = None) -> None:
+        """Account the normal forces of this step's hand contacts (by region, object vs scenery)."""
         self.forces.extend(c.normal_force for c in contacts)
+        acc = np.zeros((2, len(REGIONS)))
+        region, is_object = self.task.body_region, self.task.is_object
+        for c in contacts:
+            acc[0 if is_object[c.body2_id] else 1, region[c.body1_id]] += c.normal_force
+        self._current = acc
+        self.region_forces.append(acc)
+        self.step_times.append(len(self.step_times) * self.task.sim.timestep if t is None else t)
 
     def sample(self, t: float, q: np.ndarray, v: np.ndarray, out: Any, contacts: Sequence[Contact]) -> None:
         """Log one sample: the state, the controller output, objects, task joint, contacts."""
@@ -92,25 +110,45 @@ class EpisodeRecorder:
         )
         for key, value in zip(LOG_KEYS, values, strict=True):
             logs[key].append(np.array(value, dtype=float, copy=True))
+        logs.setdefault("force_object", []).append(self._current[0].copy())
+        logs.setdefault("force_scenery", []).append(self._current[1].copy())
         if contacts:
             data = task.sim.data
             rot = data.xmat[self.obj_id].reshape(3, 3)
             org = data.xpos[self.obj_id]
+            region, is_object = task.body_region, task.is_object
             for c in contacts:
                 pos = c.position
                 self.rows.append(
-                    (t, c.body1_id, c.body2_id, *pos, *(rot.T @ (pos - org)), c.normal_force, *(-c.force))
+                    (
+                        t,
+                        c.body1_id,
+                        c.body2_id,
+                        *pos,
+                        *(rot.T @ (pos - org)),
+                        c.normal_force,
+                        *(-c.force),
+                        region[c.body1_id],
+                        float(is_object[c.body2_id]),
+                    )
                 )
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The log as arrays (empty arrays of the right shape when nothing was logged)."""
         nv, n_obj = self.task.hand.nv, len(self.task.object_ids)
-        shapes = {"objects": (0, n_obj, 7), "t": (0,), "cost": (0,), "task_joint": (0,)}
-        arrays = {
-            k: np.asarray(v, dtype=float) if v else np.zeros(shapes.get(k, (0, nv)))
-            for k, v in self.logs.items()
+        shapes = {
+            "objects": (0, n_obj, 7),
+            "t": (0,),
+            "cost": (0,),
+            "task_joint": (0,),
+            "force_object": (0, len(REGIONS)),
+            "force_scenery": (0, len(REGIONS)),
         }
-        cons = np.asarray(self.rows, dtype=float).reshape(-1, 13)
+        logs = {"force_object": [], "force_scenery": [], **self.logs}
+        arrays = {
+            k: np.asarray(v, dtype=float) if v else np.zeros(shapes.get(k, (0, nv))) for k, v in logs.items()
+        }
+        cons = np.asarray(self.rows, dtype=float).reshape(-1, 15)
         arrays.update(
             contact_t=cons[:, 0],
             contact_body=cons[:, 1].astype(int),
@@ -119,6 +157,8 @@ class EpisodeRecorder:
             contact_pos_obj=cons[:, 6:9],
             contact_force=cons[:, 9],
             contact_fvec=cons[:, 10:13],
+            contact_region=cons[:, 13].astype(int),
+            contact_on_object=cons[:, 14].astype(int),
         )
         return arrays
 
@@ -143,16 +183,34 @@ class EpisodeRecorder:
             "hand": task.hand.name,
             "body_names": names,
             "hand_bodies": [names[i] for i in task.hand_body_ids],
-            "object_bodies": list(task.spec.objects),
+            "object_bodies": [names[i] for i in np.flatnonzero(task.is_object)],
+            "scenery_bodies": [names[i] for i in task.scenery_ids],
+            "contact_regions": list(REGIONS),
             "finger_bodies": {f: names[b] for f, b in task.finger_bodies.items()},
             "joint_names": list(task.hand.joint_names),
             "perturbed_joints": task.perturbed_joints.tolist(),
             "counters": controller.counters(),
-            "release_time": min((e.t for e in task.spec.events), default=None),
+            "release_time": task.spec.release_time,
+            "gravity": list(task.spec.gravity),
+            "broken_seals": dict(task.broken_seals),
         }
 
     def metrics(self, arrays: dict[str, np.ndarray], meta: dict) -> dict[str, float]:
-        """Tracking RMS, mean J_e, contact force statistics and the task's own metrics."""
+        """Tracking RMS, mean J_e, contact force statistics and the task's own metrics.
+
+        Force metrics (normal forces from ``mj_contactForce``, every control step; a
+        region's force is the sum over its contacts in that step):
+
+        * ``object_force_max`` / ``object_force_mean``: the largest / the mean (over steps
+          and regions in contact) force one finger or the palm exerts on the objects;
+        * ``scenery_force_max`` (and ``scenery_force_max_before_release``): the same on the
+          scenery (supports, frames, bottles): pushes that do no task work;
+        * ``object_force_hf``: RMS of the total hand–object force minus its 50 ms moving
+          average (contact oscillation) [N]; ``object_contact_chatter``: region contacts
+          with an object that break and re-form within 20 ms;
+        * ``max_contact_force`` / ``mean_contact_force``: per single contact, any body (as
+          before the split).
+        """
         max_f, mean_f = metrics.force_statistics(self.forces)
         m = {
             "tracking_rms": metrics.tracking_rms(arrays["q"], arrays["q_des"], self.task.perturbed_joints),
@@ -160,8 +218,26 @@ class EpisodeRecorder:
             "max_contact_force": max_f,
             "mean_contact_force": mean_f,
         }
+        m.update(self._split_forces(meta["release_time"]))
         m.update(task_metrics(self.task.spec.success, arrays, meta["release_time"], meta))
         return m
+
+    def _split_forces(self, release_t: float | None) -> dict[str, float]:
+        f = np.asarray(self.region_forces, float).reshape(-1, 2, len(REGIONS))
+        t = np.asarray(self.step_times, float)
+        obj, scn = f[:, 0, :], f[:, 1, :]
+        touching = obj[obj > 0]
+        before = t < (release_t if release_t is not None else np.inf)
+        steps = max(1, int(round(0.05 / self.task.sim.timestep)))
+        gap = max(1, int(round(0.02 / self.task.sim.timestep)))
+        return {
+            "object_force_max": float(obj.max(initial=0.0)),
+            "object_force_mean": float(touching.mean()) if touching.size else 0.0,
+            "scenery_force_max": float(scn.max(initial=0.0)),
+            "scenery_force_max_before_release": float(scn[before].max(initial=0.0)),
+            "object_force_hf": metrics.high_frequency_rms(obj.sum(axis=1), steps),
+            "object_contact_chatter": float(metrics.short_breaks(obj > 0, gap)),
+        }
 
 
 def run_episode(

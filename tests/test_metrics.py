@@ -150,3 +150,56 @@ def test_tracking_rms_closed_form():
     assert metrics.tracking_rms(q, q_des, [False, False, True]) == pytest.approx(c, rel=1e-12)
     assert metrics.tracking_rms(q, q_des) == pytest.approx(math.sqrt((A**2 / 2 + c**2) / 3), rel=1e-12)
     assert metrics.tracking_rms(q, q_des, [False, False, False]) == 0.0
+
+
+# --------------------------------------------------------------------------- smoothness, oscillation, chatter
+def test_moving_average_keeps_a_constant_and_a_ramp():
+    np.testing.assert_allclose(metrics.moving_average(np.full(20, 3.0), 5), 3.0)
+    ramp = np.arange(20.0)
+    np.testing.assert_allclose(metrics.moving_average(ramp, 5)[2:-2], ramp[2:-2])  # centred
+    assert metrics.moving_average([], 5).size == 0
+
+
+def test_velocity_reversals_counts_back_and_forth_not_stop_and_go():
+    t = np.arange(0.0, 2.0, 0.01)
+    assert metrics.velocity_reversals(t, 0.5 * t, 0.05) == 0  # steady opening
+    stop_go = np.where(t < 1.0, 0.5 * t, 0.5 + 0.5 * np.clip(t - 1.5, 0, None))
+    assert metrics.velocity_reversals(t, stop_go, 0.05) == 0  # a pause is not a reversal
+    wobble = 0.5 * t + 0.02 * np.sin(2 * np.pi * 5 * t)  # 5 Hz wobble, peak speed 0.63 rad/s > 0.5
+    assert metrics.velocity_reversals(t, wobble, 0.05) == pytest.approx(20, abs=2)  # two per period
+
+
+def test_rms_jerk_of_a_cubic_and_of_a_line():
+    t = np.arange(0.0, 1.0, 0.001)
+    assert metrics.rms_jerk(t, 2.0 * t, smooth=1) == pytest.approx(0.0, abs=1e-6)
+    assert metrics.rms_jerk(t, t**3, smooth=1) == pytest.approx(6.0, rel=1e-3)  # jerk 6 everywhere
+    assert metrics.rms_jerk(t, t**3, smooth=5) == pytest.approx(6.0, rel=1e-2)
+
+
+def test_high_frequency_rms_of_a_sine_on_a_trend():
+    n = np.arange(2000)
+    trend = 0.001 * n
+    fast = 0.3 * np.sin(2 * np.pi * n / 10)  # period 10 samples, averaged out by a 50-sample window
+    assert metrics.high_frequency_rms(trend, 50) < 2e-3  # only the ends of the window see the trend
+    assert metrics.high_frequency_rms(trend + fast, 50) == pytest.approx(0.3 / math.sqrt(2), rel=0.05)
+    assert metrics.high_frequency_rms([], 50) == 0.0
+
+
+def test_short_breaks_counts_only_contacts_that_come_back_quickly():
+    c = np.ones(100, bool)
+    c[10:13] = False  # 3-sample break, re-forms: chatter
+    c[50:90] = False  # 40-sample break: a lift-off, not chatter
+    assert metrics.short_breaks(c, 20) == 1
+    two = np.stack([c, np.ones(100, bool)], axis=1)
+    two[30:32, 1] = False
+    assert metrics.short_breaks(two, 20) == 2
+    c[95:] = False  # a break that never re-forms
+    assert metrics.short_breaks(c, 20) == 1
+
+
+def test_fraction_in_contact_counts_samples_not_rows():
+    t = np.arange(0.0, 1.0, 0.1)  # 10 samples
+    rows = np.array([0.5, 0.5, 0.6, 0.7, 0.2])  # two rows at 0.5 count once; 0.2 is before the window
+    assert metrics.fraction_in_contact(t, rows, 0.5) == pytest.approx(3 / 5)
+    assert metrics.fraction_in_contact(t, [], 0.5) == 0.0
+    assert metrics.fraction_in_contact(t, rows, 2.0) == 0.0  # empty window

@@ -96,6 +96,10 @@ def run_trials(
     todo, done = split_done(
         grid, lambda e: episode_path(out, e[0], e[1], e[2], source), lambda e: keys[e[0], e[1]]
     )
+    # Longest episodes first (the scenario's duration): the pool's last jobs are short ones, so
+    # no worker is left running a long episode alone at the end.
+    duration = {t: load_scenario(t).duration for t in {e[0] for e in todo}}
+    todo = sorted(todo, key=lambda e: -duration[e[0]])  # stable: grid order among equals
     scenarios = {t: ship_scenario(t) for t in {e[0] for e in todo}}
     configs = {c: ship_controller_config(c) for c in {e[1] for e in todo}}
     weights = None
@@ -153,8 +157,9 @@ def summarise(out: str | Path, episodes: Sequence[Episode], config: dict, source
 TABLE_METRICS = (
     ("success_rate", "success", "{:.0%}"),
     ("tracking_rms", "track RMS [rad]", "{:.3f}"),
-    ("max_contact_force", "max F [N]", "{:.2f}"),
-    ("mean_contact_force", "mean F [N]", "{:.2f}"),
+    ("object_force_max", "object F max [N]", "{:.2f}"),
+    ("object_force_mean", "object F mean [N]", "{:.2f}"),
+    ("scenery_force_max", "scenery F max [N]", "{:.2f}"),
     ("peak_tau", "peak |τ| [N m]", "{:.2f}"),
 )
 

@@ -30,6 +30,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "compliant_hand.cli.vision",
     "compliant_hand.cli.viz",
     "compliant_hand.cli.export",
+    "compliant_hand.cli.render",
 )
 
 

@@ -19,6 +19,8 @@ Schema (units SI, angles rad, positions in the hand's base frame = MuJoCo world 
     objects: [ball]               # bodies whose pose is logged; the first is "the" object
     duration: 6.5                 # [s]
     demonstrator:
+      clearance: 0.005            # [m] key poses keep this far from the scenery (default 0.004)
+      max_residual: 0.002         # [m] a fingertip target the IK misses by more is refused
       keyframes:                  # minimum-jerk interpolation between consecutive keyframes
         - {t: 0.0}
         - {t: 1.5, tips: {rh_thtip: [0, -0.004, -0.030]}, relative_to: ball}
@@ -29,7 +31,11 @@ Schema (units SI, angles rad, positions in the hand's base frame = MuJoCo world 
       rate_hz: 30                 # camera rate: targets are held between frames
       latency: 0.05               # [s]
     events:
-      - {t: 4.0, remove_support: support}     # the body's geoms stop colliding (grasp tests)
+      - {t: 3.6, lower_support: support, distance: 0.05, duration: 0.5}   # a mocap body moved
+                                  # along gravity by `distance` [m] in `duration` [s] (min-jerk)
+      - {t: 4.0, remove_support: support}     # or: the body's geoms stop colliding
+    seals:                        # equality constraints that break above a torque (screw caps)
+      - {equality: cap_seal, breakaway_torque: 0.06}   # [N m]; the seal does not re-form
     success:
       kind: hold                  # hold | door | cap | touch (see compliant_hand.scenarios.tasks)
       ...                         # kind-specific thresholds
@@ -60,6 +66,7 @@ TOP_KEYS = {
     "demonstrator",
     "teleop",
     "events",
+    "seals",
     "success",
 }
 REQUIRED_TOP = {"name", "version", "hand", "scene", "objects", "duration", "demonstrator", "success"}
@@ -67,7 +74,12 @@ HAND_KEYS = {"gravity", "initial_pose", "fixed_joints"}
 DEFAULT_FIXED_JOINTS = ("rh_WRJ2", "rh_WRJ1")  # the seed fixes the wrist
 KEYFRAME_KEYS = {"t", "joints", "tips", "relative_to"}
 TELEOP_KEYS = {"bias_std", "noise_std", "rate_hz", "latency"}
-EVENT_KEYS = {"t", "remove_support"}
+EVENT_ACTIONS = ("remove_support", "lower_support")
+EVENT_KEYS = {"t", "distance", "duration", *EVENT_ACTIONS}
+DEMONSTRATOR_KEYS = {"keyframes", "clearance", "max_residual"}
+SEAL_KEYS = {"equality", "breakaway_torque"}
+DEFAULT_CLEARANCE = 0.004  # [m] key poses' distance to the scenery
+DEFAULT_MAX_RESIDUAL = 0.002  # [m] fingertip IK residual above which a key pose is refused
 
 
 class ScenarioError(CompliantHandError, ValueError):
@@ -109,10 +121,31 @@ class Teleop:
 
 @dataclass(frozen=True)
 class Event:
-    """A scripted change of the scene at time ``t`` (today: removing an object's support)."""
+    """A scripted change of the scene at time ``t`` [s].
+
+    ``action`` is ``"lower_support"`` (the mocap body ``body`` moves ``distance`` [m] along
+    gravity in ``duration`` [s], minimum-jerk) or ``"remove_support"`` (its geoms stop
+    colliding at once; ``distance`` and ``duration`` are 0).
+    """
 
     t: float
-    remove_support: str
+    action: str
+    body: str
+    distance: float = 0.0
+    duration: float = 0.0
+
+    @property
+    def end(self) -> float:
+        """When the change is complete [s]."""
+        return self.t + self.duration
+
+
+@dataclass(frozen=True)
+class Seal:
+    """An equality constraint of the scene that breaks, for good, above ``breakaway_torque`` [N m]."""
+
+    equality: str
+    breakaway_torque: float
 
 
 @dataclass(frozen=True)
@@ -134,6 +167,14 @@ class ScenarioSpec:
     teleop: Teleop
     events: tuple[Event, ...]
     success: dict[str, Any]
+    clearance: float = DEFAULT_CLEARANCE
+    max_residual: float = DEFAULT_MAX_RESIDUAL
+    seals: tuple[Seal, ...] = ()
+
+    @property
+    def release_time(self) -> float | None:
+        """When the first scripted event starts (the support starts going) [s], or None."""
+        return min((e.t for e in self.events), default=None)
 
     def scene_xml(self) -> str:
         """The MJCF fragment's text."""
@@ -265,7 +306,13 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         raise ScenarioError(path, "objects", f"expected a non-empty list of body names, got {objects!r}")
     duration = _number(path, "duration", raw["duration"], low=0.01, high=600.0)
 
-    demo = _check_keys(path, "demonstrator", raw["demonstrator"], {"keyframes"}, {"keyframes"})
+    demo = _check_keys(path, "demonstrator", raw["demonstrator"], DEMONSTRATOR_KEYS, {"keyframes"})
+    clearance = _number(
+        path, "demonstrator.clearance", demo.get("clearance", DEFAULT_CLEARANCE), low=0.0, high=0.05
+    )
+    max_residual = _number(
+        path, "demonstrator.max_residual", demo.get("max_residual", DEFAULT_MAX_RESIDUAL), low=0.0, high=0.05
+    )
     frames_raw = demo["keyframes"]
     if not isinstance(frames_raw, list) or not frames_raw:
         raise ScenarioError(path, "demonstrator.keyframes", "expected a non-empty list of keyframes")
@@ -303,11 +350,15 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
     if not isinstance(events_raw, list):
         raise ScenarioError(path, "events", f"expected a list of events, got {events_raw!r}")
     for i, ev in enumerate(events_raw):
-        where = f"events[{i}]"
-        ev = _check_keys(path, where, ev, EVENT_KEYS, EVENT_KEYS)
-        events.append(
-            Event(_number(path, f"{where}.t", ev["t"], low=0.0, high=duration), str(ev["remove_support"]))
-        )
+        events.append(_event(path, f"events[{i}]", ev, duration))
+    seals = []
+    seals_raw = raw.get("seals") or []
+    if not isinstance(seals_raw, list):
+        raise ScenarioError(path, "seals", f"expected a list of seals, got {seals_raw!r}")
+    for i, seal in enumerate(seals_raw):
+        seal = _check_keys(path, f"seals[{i}]", seal, SEAL_KEYS, SEAL_KEYS)
+        torque = _number(path, f"seals[{i}].breakaway_torque", seal["breakaway_torque"], low=0.0)
+        seals.append(Seal(str(seal["equality"]), torque))
 
     success = raw["success"]
     if (
@@ -343,4 +394,27 @@ def load_scenario_file(path: str | Path) -> ScenarioSpec:
         teleop=teleop,
         events=tuple(events),
         success=dict(success),
+        clearance=clearance,
+        max_residual=max_residual,
+        seals=tuple(seals),
     )
+
+
+def _event(path: Path, where: str, ev: Any, duration: float) -> Event:
+    ev = _check_keys(path, where, ev, EVENT_KEYS, {"t"})
+    actions = [a for a in EVENT_ACTIONS if a in ev]
+    if len(actions) != 1:
+        raise ScenarioError(path, where, f"expected exactly one of {', '.join(EVENT_ACTIONS)}, got {ev!r}")
+    action = actions[0]
+    t = _number(path, f"{where}.t", ev["t"], low=0.0, high=duration)
+    if action == "remove_support":
+        for key in ("distance", "duration"):
+            if key in ev:
+                raise ScenarioError(path, f"{where}.{key}", "only a lower_support event takes it")
+        return Event(t, action, str(ev[action]))
+    for key in ("distance", "duration"):
+        if key not in ev:
+            raise ScenarioError(path, f"{where}.{key}", "missing required key (lower_support)")
+    distance = _number(path, f"{where}.distance", ev["distance"], low=0.0, high=1.0)
+    length = _number(path, f"{where}.duration", ev["duration"], low=0.001, high=duration)
+    return Event(t, action, str(ev[action]), distance, length)

@@ -1,5 +1,6 @@
 # Position-mode baseline (the seed's condition c): stiff PD at torque level, no model term,
-# same saturation as the others. bandwidth_hz chosen by
-# `python benchmarks/sweep_gains.py --trials 2` (docs/gain_sweep.md): 10 Hz succeeds on 4/7
-# tasks, 20 Hz and above on all 7; the shared rule picks 20 Hz (30 and 50 Hz push harder).
-bandwidth_hz: 20.0
+# same saturation as the others. bandwidth_hz chosen by `compliant-hand sweep --trials 2`
+# (docs/gain_sweep.md) on the version-2 tasks: 10 Hz succeeds in every run, 20 Hz in 93 %,
+# 30 Hz in 86 % and 50 Hz in 71 % (the stiffer servo loses the ball and the cylinder);
+# the shared rule picks 10 Hz, the lowest value tried (it was 20 Hz on the version-1 tasks).
+bandwidth_hz: 10.0

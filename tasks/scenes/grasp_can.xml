@@ -1,4 +1,8 @@
-<!-- grasp_can: empty aluminium can, 52 mm diameter x 70 mm. Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
+<!-- grasp_can: an empty aluminium can, 52 mm diameter x 70 mm, axis along x. The object rests on a post (a mocap body,
+     40 mm across the fingers x 22 mm along them: narrower than the object along the grasp
+     axis, so the thumb and the fingers close around the object >= 6 mm clear of it); the post is
+     lowered 50 mm in 0.5 s from t = 3.6 s (tasks/grasp_*.yaml, events). Two rails along its top (9 mm either side of the axis) cradle the cylinder, which rolls off a flat top when the thumb touches it.
+     Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
 <mujoco model="grasp_can">
   <compiler angle="radian"/>
   <asset>
@@ -7,10 +11,12 @@
   </asset>
   <worldbody>
     <light pos="0 0.4 0.35" dir="0 -1 0" diffuse="0.8 0.8 0.8"/>
-    <body name="support" pos="0.005 -0.1010 0.352">
-      <geom name="support_top" type="box" size="0.035 0.03 0.035" material="support_mat"/>
+    <body name="support" mocap="true" pos="0.0120 -0.1206 0.3490">
+      <geom name="support_post" type="box" size="0.02 0.03 0.011" material="support_mat"/>
+      <geom name="support_rail0" type="capsule" size="0.003" fromto="-0.0200 0.0330 0.0090 0.0200 0.0330 0.0090" material="support_mat"/>
+      <geom name="support_rail1" type="capsule" size="0.003" fromto="-0.0200 0.0330 -0.0090 0.0200 0.0330 -0.0090" material="support_mat"/>
     </body>
-    <body name="can" pos="0.005 -0.045 0.352">
+    <body name="can" pos="0.0120 -0.0600 0.3490">
       <freejoint name="can_free"/>
       <geom name="can_geom" type="cylinder" size="0.026 0.035" euler="0 1.5708 0" mass="0.045" material="object_mat" condim="4" friction="1 0.005 0.0001"/>
     </body>

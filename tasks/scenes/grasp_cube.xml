@@ -1,4 +1,8 @@
-<!-- grasp_cube: wooden cube, 44 mm edge, pine (600 kg/m3). Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
+<!-- grasp_cube: a wooden cube, 44 mm edge, pine (600 kg/m3). The object rests on a post (a mocap body,
+     40 mm across the fingers x 22 mm along them: narrower than the object along the grasp
+     axis, so the thumb and the fingers close around the object >= 6 mm clear of it); the post is
+     lowered 50 mm in 0.5 s from t = 3.6 s (tasks/grasp_*.yaml, events).
+     Positions in the hand base (forearm) frame; gravity is -y (palm down). -->
 <mujoco model="grasp_cube">
   <compiler angle="radian"/>
   <asset>
@@ -7,10 +11,10 @@
   </asset>
   <worldbody>
     <light pos="0 0.4 0.35" dir="0 -1 0" diffuse="0.8 0.8 0.8"/>
-    <body name="support" pos="0.005 -0.0970 0.352">
-      <geom name="support_top" type="box" size="0.035 0.03 0.035" material="support_mat"/>
+    <body name="support" mocap="true" pos="0.0120 -0.1080 0.3530">
+      <geom name="support_post" type="box" size="0.02 0.03 0.011" material="support_mat"/>
     </body>
-    <body name="cube" pos="0.005 -0.045 0.352">
+    <body name="cube" pos="0.0120 -0.0560 0.3530">
       <freejoint name="cube_free"/>
       <geom name="cube_geom" type="box" size="0.022 0.022 0.022" mass="0.064" material="object_mat" condim="4" friction="1 0.005 0.0001"/>
     </body>
