@@ -69,7 +69,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", default="adaptive", choices=CONTROLLERS, help="controller of the episode")
     p.add_argument("--seed", type=int, default=0, help="trial seed of the scripted source")
     p.add_argument("--out", default=None, help="PNG file (default out/sheets/TASK_CONTROLLER_seedS.png)")
-    p.add_argument("--times", type=_times, default=None, help="the key instants [s], comma-separated")
+    p.add_argument(
+        "--times",
+        type=_times,
+        default=None,
+        help="the key instants [s], comma-separated (default: four instants chosen from the task's phases)",
+    )
     p.add_argument("--size", type=_size, default=(300, 225), help="tile size WIDTHxHEIGHT (default 300x225)")
     p.set_defaults(func=_cmd_render)
 
