@@ -316,14 +316,16 @@ def execute(
     their result files there, atomically. A job's exception is re-raised here (after the
     other jobs' results were handed to ``on_result``, except on the serial executor, which
     stops at once). The progress bar counts ``what`` over the whole campaign (``done``
-    finished before this call) and shows how many are running.
+    finished before this call), shows how many are running and the rate in ``unit`` per
+    second (of this call's jobs; never inverted to seconds per ``unit``).
     """
     from tqdm import tqdm
 
     ex = make_executor(executor, workers=workers, ray_address=ray_address)
     results: list[Any] = []
     total = done + len(payload)
-    with tqdm(total=total, initial=done, disable=not progress, desc=what, unit=unit) as bar:
+    fmt = "{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}, {rate_noinv_fmt}{postfix}]"
+    with tqdm(total=total, initial=done, disable=not progress, desc=what, unit=unit, bar_format=fmt) as bar:
         if payload:
             bar.set_postfix_str(f"{min(ex.slots, len(payload))} running")
         for i, result in ex.imap(fn, payload):

@@ -8,12 +8,14 @@ One control step (1 kHz, the plant's timestep)::
     out = controller.compute(q, v, q_des, dt) # filter, gains, model term, saturation
     hooks: tau altered
     sim.step(tau)                             # MuJoCo
-    contacts = task.hand_object_contacts()    # every step (force statistics)
-    every log_every steps: record, observers.sample(...), pacer.wait()
+    recorder.add_step()                       # every step: contact normal forces (force metrics)
+    every log_every steps: task.hand_object_contacts() (the contact records), record,
+        observers.sample(...), pacer.wait()
 
-The same loop serves the campaigns (no pacer: as fast as it can) and live teleoperation
-(a wall-clock :class:`~compliant_hand.pacing.RateLimiter` as pacer and the meshcat viewer
-as an observer), so both write the same log layout (:class:`EpisodeRecorder`).
+The torque checks (non-finite, out of limit, saturated steps, peak |τ|) run on chunks of
+steps. The same loop serves the campaigns (no pacer: as fast as it can) and live
+teleoperation (a wall-clock :class:`~compliant_hand.pacing.RateLimiter` as pacer and the
+meshcat viewer as an observer), so both write the same log layout (:class:`EpisodeRecorder`).
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ from compliant_hand.results import EpisodeLog
 from compliant_hand.scenarios.success import task_metrics
 from compliant_hand.scenarios.task import REGIONS, Task
 from compliant_hand.sim import Contact
+from compliant_hand.sim.buffers import GrowingArray
+from compliant_hand.sim.contact import ContactForceLog
 from compliant_hand.targets import ScriptedSource, TargetSource
 
 LOG_EVERY = 10  # control steps between logged samples
@@ -66,34 +70,65 @@ class EpisodeRecorder:
 
     Every control step (not only the logged ones) feeds the force metrics
     (:meth:`metrics`): per region and step, the normal forces of its contacts with the
-    objects, and with the scenery, are summed.
+    objects, and with the scenery, are summed. :meth:`add_step` reads them from the plant
+    (``task.contact_readout``: normal forces only, no :class:`Contact` records);
+    :meth:`add_contacts` takes them from contact records. Everything is written into
+    preallocated arrays (sized for ``steps`` control steps, grown if more come).
     """
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, steps: int = 0, log_every: int = LOG_EVERY):
         self.task = task
         self.joint = task.spec.success.get("joint")
+        self._joint_adr: int | None = None
         self.obj_id = task.object_ids[0]
-        self.logs: dict[str, list] = {k: [] for k in LOG_KEYS}
+        nv, n_obj, n_reg = task.hand.nv, len(task.object_ids), len(REGIONS)
+        shapes = {"t": (), "cost": (), "task_joint": (), "objects": (n_obj, 7)}
+        samples = steps // log_every + 1
+        self._log = {k: GrowingArray(shapes.get(k, (nv,)), samples) for k in LOG_KEYS}
+        self._log["force_object"] = GrowingArray((n_reg,), samples)
+        self._log["force_scenery"] = GrowingArray((n_reg,), samples)
         self.rows: list[tuple] = []
-        self.forces: list[float] = []  # every contact's normal force, at every step
-        self.step_times: list[float] = []
-        self.region_forces: list[np.ndarray] = []  # per step: (2, 6) object / scenery per region
-        self._current = np.zeros((2, len(REGIONS)))
+        dt = task.sim.timestep
+        self.contact_forces = ContactForceLog(
+            task.contact_readout, task.body_region, task.is_object, n_reg, dt, steps
+        )
+        self._current = np.zeros((2, n_reg))
+
+    @property
+    def logs(self) -> dict[str, np.ndarray]:
+        """The logged samples so far (views), by key."""
+        return {k: g.view() for k, g in self._log.items()}
+
+    @property
+    def forces(self) -> np.ndarray:
+        """Every hand contact's normal force, at every step, in order [N]."""
+        return self.contact_forces.forces
+
+    @property
+    def region_forces(self) -> np.ndarray:
+        """Per step (2, 6): each region's summed normal force on the objects, on the scenery [N]."""
+        return self.contact_forces.region_forces
+
+    @property
+    def step_times(self) -> np.ndarray:
+        """The time of each accounted step [s]."""
+        return self.contact_forces.step_times
+
+    def add_step(self) -> None:
+        """Account this step's hand-contact normal forces, read from the plant (no records built)."""
+        self._current = self.contact_forces.add_step()
 
     def add_contacts(self, contacts: Sequence[Contact], t: float | None = None) -> None:
         """Account the normal forces of this step's hand contacts (by region, object vs scenery)."""
-        self.forces.extend(c.normal_force for c in contacts)
-        acc = np.zeros((2, len(REGIONS)))
-        region, is_object = self.task.body_region, self.task.is_object
-        for c in contacts:
-            acc[0 if is_object[c.body2_id] else 1, region[c.body1_id]] += c.normal_force
-        self._current = acc
-        self.region_forces.append(acc)
-        self.step_times.append(len(self.step_times) * self.task.sim.timestep if t is None else t)
+        self._current = self.contact_forces.add_contacts(contacts, t)
 
     def sample(self, t: float, q: np.ndarray, v: np.ndarray, out: Any, contacts: Sequence[Contact]) -> None:
         """Log one sample: the state, the controller output, objects, task joint, contacts."""
-        task, logs = self.task, self.logs
+        task, log = self.task, self._log
+        if self.joint and self._joint_adr is None:
+            self._joint_adr = task.joint_address(self.joint)
+        data = task.sim.data
+        i = log["t"].n
         values = (
             t,
             q,
@@ -105,15 +140,18 @@ class EpisodeRecorder:
             out.damping,
             out.feedforward,
             out.cost,
-            task.object_poses(),
-            task.joint_value(self.joint) if self.joint else 0.0,
+            None,  # objects: written in place below
+            float(data.qpos[self._joint_adr]) if self.joint else 0.0,
+            self._current[0],
+            self._current[1],
         )
-        for key, value in zip(LOG_KEYS, values, strict=True):
-            logs[key].append(np.array(value, dtype=float, copy=True))
-        logs.setdefault("force_object", []).append(self._current[0].copy())
-        logs.setdefault("force_scenery", []).append(self._current[1].copy())
+        for grow, value in zip(log.values(), values, strict=True):
+            buf = grow.room()
+            if value is not None:
+                buf[i] = value
+            grow.n = i + 1
+        task.object_poses(out=log["objects"].data[i])
         if contacts:
-            data = task.sim.data
             rot = data.xmat[self.obj_id].reshape(3, 3)
             org = data.xpos[self.obj_id]
             region, is_object = task.body_region, task.is_object
@@ -134,20 +172,9 @@ class EpisodeRecorder:
                 )
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The log as arrays (empty arrays of the right shape when nothing was logged)."""
-        nv, n_obj = self.task.hand.nv, len(self.task.object_ids)
-        shapes = {
-            "objects": (0, n_obj, 7),
-            "t": (0,),
-            "cost": (0,),
-            "task_joint": (0,),
-            "force_object": (0, len(REGIONS)),
-            "force_scenery": (0, len(REGIONS)),
-        }
-        logs = {"force_object": [], "force_scenery": [], **self.logs}
-        arrays = {
-            k: np.asarray(v, dtype=float) if v else np.zeros(shapes.get(k, (0, nv))) for k, v in logs.items()
-        }
+        """The log as arrays (copies; empty arrays of the right shape when nothing was logged)."""
+        order = ("force_object", "force_scenery", *LOG_KEYS)
+        arrays = {k: self._log[k].view().copy() for k in order}
         cons = np.asarray(self.rows, dtype=float).reshape(-1, 15)
         arrays.update(
             contact_t=cons[:, 0],
@@ -223,8 +250,8 @@ class EpisodeRecorder:
         return m
 
     def _split_forces(self, release_t: float | None) -> dict[str, float]:
-        f = np.asarray(self.region_forces, float).reshape(-1, 2, len(REGIONS))
-        t = np.asarray(self.step_times, float)
+        f = self.region_forces
+        t = self.step_times
         obj, scn = f[:, 0, :], f[:, 1, :]
         touching = obj[obj > 0]
         before = t < (release_t if release_t is not None else np.inf)
@@ -238,6 +265,50 @@ class EpisodeRecorder:
             "object_force_hf": metrics.high_frequency_rms(obj.sum(axis=1), steps),
             "object_contact_chatter": float(metrics.short_breaks(obj > 0, gap)),
         }
+
+
+class _TorqueChecks:
+    """The per-step torque checks of :func:`run_episode`, done on chunks of steps at once.
+
+    A step is *non-finite* if an entry of τ is, *out of limit* if ``|τ| > effort + 1e-12``
+    somewhere, *saturated* if the controller clipped a joint; ``peak`` is the largest |τ|
+    (steps whose τ holds a NaN do not count, as ``max(peak, nan)`` keeps ``peak``).
+    """
+
+    CHUNK = 1024
+
+    def __init__(self, effort: np.ndarray):
+        self.limit, self.n, self.peak = effort + 1e-12, 0, 0.0
+        self.tau, self.sat = np.empty((self.CHUNK, effort.size)), np.empty((self.CHUNK, effort.size), bool)
+        self.nonfinite = self.out_of_limit = self.saturated_steps = 0
+
+    def add(self, tau: np.ndarray, saturated: np.ndarray) -> None:
+        n = self.n
+        try:
+            self.tau[n] = tau
+            self.sat[n] = saturated
+        except (ValueError, TypeError):  # not an (nv,) array: check this step on its own
+            self.flush()
+            self._check(np.atleast_2d(np.asarray(tau, float)), np.atleast_2d(np.asarray(saturated, bool)))
+            return
+        self.n = n + 1
+        if self.n == self.CHUNK:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.n:
+            self._check(self.tau[: self.n], self.sat[: self.n])
+            self.n = 0
+
+    def _check(self, tau: np.ndarray, sat: np.ndarray) -> None:
+        mag = np.abs(tau)
+        self.nonfinite += int(np.count_nonzero(~np.isfinite(tau).all(axis=1)))
+        self.out_of_limit += int(np.count_nonzero((mag > self.limit).any(axis=1)))
+        self.saturated_steps += int(np.count_nonzero(sat.any(axis=1)))
+        row_max = mag.max(axis=1)
+        row_max = row_max[~np.isnan(row_max)]
+        if row_max.size:
+            self.peak = max(self.peak, float(row_max.max()))
 
 
 def run_episode(
@@ -300,10 +371,8 @@ def run_episode(
         hook.reset(seed * 1000 + k)
     dt = sim.timestep
     n_steps = int(round(duration / dt))
-    effort = hand.effort_limit
-    recorder = EpisodeRecorder(task)
-    peak_tau = 0.0
-    nonfinite = out_of_limit = saturated_steps = 0
+    recorder = EpisodeRecorder(task, n_steps, log_every)
+    torques = _TorqueChecks(hand.effort_limit)
     for obs in observers:
         obs.start(task)
     if pacer is not None:
@@ -311,6 +380,7 @@ def run_episode(
 
     q_des = task.q0.copy()
     state = sim.state()
+    contacts: list[Contact] = []
     interrupted = False
     steps = 0
     try:
@@ -328,19 +398,14 @@ def run_episode(
                 q_meas, v_meas = hook.sense(t, q_meas, v_meas)
             out = controller.compute(q_meas, v_meas, q_cmd, dt, fresh=fresh)
             tau = out.tau
-            if not np.isfinite(tau).all():
-                nonfinite += 1
-            if (np.abs(tau) > effort + 1e-12).any():
-                out_of_limit += 1
-            saturated_steps += int(out.saturated.any())
-            peak_tau = max(peak_tau, float(np.max(np.abs(tau))))
+            torques.add(tau, out.saturated)
             for hook in hooks:
                 tau = hook.actuate(t, tau)
             next_state = sim.step(tau)
             steps = k + 1
-            contacts = task.hand_object_contacts()
-            recorder.add_contacts(contacts)
-            if k % log_every == 0:
+            recorder.add_step()  # every step: the contacts' normal forces (force metrics)
+            if k % log_every == 0:  # the full contact records at the log rate
+                contacts = task.hand_object_contacts()
                 sent = out._replace(tau=tau)
                 recorder.sample(t, state.q, state.v, sent, contacts)
                 for obs in observers:
@@ -358,6 +423,7 @@ def run_episode(
         if hasattr(source, "close"):
             source.close()
 
+    torques.flush()
     arrays = recorder.arrays()
     meta = recorder.meta(controller, seed, source, hooks, log_every)
     meta["steps"] = steps
@@ -369,10 +435,10 @@ def run_episode(
         counters = meta["counters"]
         m.update(
             {
-                "peak_tau": peak_tau,
-                "nonfinite_torques": float(nonfinite),
-                "out_of_limit_torques": float(out_of_limit),
-                "saturated_steps": float(saturated_steps),
+                "peak_tau": torques.peak,
+                "nonfinite_torques": float(torques.nonfinite),
+                "out_of_limit_torques": float(torques.out_of_limit),
+                "saturated_steps": float(torques.saturated_steps),
             }
         )
         for name in ("nonfinite", "clipped", "rate_limited", "stale_events", "saturated"):

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers import layout as L
 from compliant_hand.controllers.basis import PhaseBasis
 from compliant_hand.controllers.controller import DEFAULT_CONTROL_DT, Controller, Gains, per_joint
 from compliant_hand.controllers.fixed_impedance_controller import DEFAULT_IMPEDANCE_BANDWIDTH_HZ
@@ -17,6 +18,14 @@ from compliant_hand.exceptions import InvalidParameterError, UnknownNameError
 from compliant_hand.hand_model import HandModel
 
 _new_gains = tuple.__new__  # builds a Gains without NamedTuple.__new__'s extra call (hot path)
+_BASE, _LO, _HI, _RATES, _RATES_DT, _RATES_PER_M = (
+    L.P_BASE,
+    L.P_LO,
+    L.P_HI,
+    L.P_RATES,
+    L.P_RATES_DT,
+    L.P_RATES_PER_M,
+)
 
 #: Adaptation rates per unit equivalent inertia (rate_x,i = c_x · m_eq,i with
 #: m_eq,i = K_s0,i/ω₀², the inertia a pure-inertia joint would need for the default initial
@@ -208,9 +217,12 @@ class AdaptiveImpedanceController(Controller):
         self.rate_k = per_joint(c["k"] * m_eq if rate_k is None else rate_k, nv, "rate_k")
         self.rate_d = per_joint(c["d"] * m_eq if rate_d is None else rate_d, nv, "rate_d")
         self.rate_v = per_joint(c["v"] * m_eq if rate_v is None else rate_v, nv, "rate_v")
-        self._rates = np.stack([self.rate_k, self.rate_d, self.rate_v])  # (3, nv)
+        # (3, nv) blocks of the packed state: base, lo, hi, rates, rates·dt, rates/m (layout.P_*)
+        self._pj = self._R[slice(*L.R_ADAPTIVE)].reshape(L.ADAPTIVE_BLOCKS, 3, nv)
+        self._rates = self._pj[_RATES]
+        self._rates[:] = np.stack([self.rate_k, self.rate_d, self.rate_v])
         self.inertia_normalised = bool(inertia_normalised)
-        self._rates_per_m = np.divide(self._rates, m, out=np.zeros_like(self._rates), where=m > 0)
+        self._rates_per_m = np.divide(self._rates, m, out=self._pj[_RATES_PER_M], where=m > 0)
         self.forgetting = bool(forgetting)
         if not (
             math.isfinite(forgetting_a)
@@ -225,8 +237,9 @@ class AdaptiveImpedanceController(Controller):
         self.forgetting_a = float(forgetting_a)
         self.forgetting_b = float(forgetting_b)
         self.bounds = bool(bounds)
-        self._lo = np.stack([np.zeros(nv), np.zeros(nv), -self.v_max])  # (3, nv)
-        self._hi = np.stack([self.k_max, self.d_max, self.v_max])
+        self._lo, self._hi = self._pj[_LO], self._pj[_HI]  # (3, nv)
+        self._lo[:] = np.stack([np.zeros(nv), np.zeros(nv), -self.v_max])
+        self._hi[:] = np.stack([self.k_max, self.d_max, self.v_max])
         if self.bounds:
             self._check_initial_weights()
         if stale_ramp_time is not None and not (math.isfinite(stale_ramp_time) and stale_ramp_time > 0):
@@ -235,7 +248,15 @@ class AdaptiveImpedanceController(Controller):
             raise InvalidParameterError(f"stale_gain_floor must be in [0, 1], got {stale_gain_floor!r}")
         self.stale_ramp_time = None if stale_ramp_time is None else float(stale_ramp_time)
         self.stale_gain_floor = float(stale_gain_floor)
+        # compiled-law state: scale, cached dt, a, b, ramp time, floor; the switches
+        ramp = 0.0 if self.stale_ramp_time is None else self.stale_ramp_time
+        self._afs, self._aflags = self._S[slice(*L.S_ADAPTIVE)], self._I[slice(*L.I_ADAPTIVE)]
+        self._afs[:] = (1.0, math.nan, self.forgetting_a, self.forgetting_b, ramp, self.stale_gain_floor)
+        self._aflags[:] = (self.forgetting, self.bounds, self.inertia_normalised, ramp > 0)
+        self._TH = np.empty((3, *self._theta0.shape))  # θ − base, then its bounds (full shape)
+        self._delta, self._dlo, self._dhi = self._TH
         self._reset()
+        self._enable_adaptive_fast(AdaptiveImpedanceController)
 
     # ------------------------------------------------------------------ presets
     @classmethod
@@ -279,21 +300,31 @@ class AdaptiveImpedanceController(Controller):
         # weight lives in ``base`` so that with zero rates, θᵀg equals it bit for bit (Σg = 1
         # holds only to rounding); the bounds are then applied to delta shifted by base.
         t0 = self._theta0
+        base = self._base = self._pj[_BASE]
         if self.forgetting:
-            self._base = np.zeros(t0.shape[:2])
+            base[:] = 0.0
         else:
             constant = (t0 == t0[:, :, :1]).all(axis=2)
-            self._base = np.where(constant, t0[:, :, 0], 0.0)
-        self._delta = t0 - self._base[:, :, None]
-        shape = t0.shape  # full-shape bounds: same-shape ufuncs are ~4x faster than broadcast ones
-        self._dlo = np.ascontiguousarray(np.broadcast_to((self._lo - self._base)[:, :, None], shape))
-        self._dhi = np.ascontiguousarray(np.broadcast_to((self._hi - self._base)[:, :, None], shape))
+            base[:] = np.where(constant, t0[:, :, 0], 0.0)
+        np.subtract(t0, base[:, :, None], out=self._delta)
+        # full-shape bounds: same-shape ufuncs are ~4x faster than broadcast ones
+        self._dlo[:] = (self._lo - base)[:, :, None]
+        self._dhi[:] = (self._hi - base)[:, :, None]
         self._scale = 1.0
         self._drive = np.empty((3, self.nv))
         self._err = np.ones((3, self.nv))  # rows: e, ė, 1
         self._outer = np.empty_like(self._delta)
-        self._cached_dt = None
+        self._afs[L.AF_CACHED_DT] = math.nan  # the cached dt of rates·dt
         self.basis.reset()
+
+    @property
+    def _scale(self) -> float:
+        """The stale ramp's scale on K_s and K_d (1 when the ramp is off or fresh)."""
+        return float(self._afs[L.AF_SCALE])
+
+    @_scale.setter
+    def _scale(self, value: float) -> None:
+        self._afs[L.AF_SCALE] = value
 
     @property
     def theta(self) -> np.ndarray:
@@ -345,10 +376,11 @@ class AdaptiveImpedanceController(Controller):
                 drive *= self._rates_per_m * M.diagonal()
                 drive *= dt
             else:
-                if self._cached_dt != dt:  # cache rates·dt for a constant control period
-                    self._rates_dt = self._rates * dt
-                    self._cached_dt = dt
-                drive *= self._rates_dt
+                rates_dt = self._pj[_RATES_DT]
+                if self._afs[L.AF_CACHED_DT] != dt:  # cache rates·dt for a constant control period
+                    np.multiply(self._rates, dt, out=rates_dt)
+                    self._afs[L.AF_CACHED_DT] = dt
+                drive *= rates_dt
             delta = self._delta
             if self.forgetting:
                 gamma = self.forgetting_a / (1.0 + self.forgetting_b * eps.dot(eps))

@@ -18,6 +18,10 @@ import numpy as np
 import numpy.typing as npt
 
 from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.hand_model.jit import load_kernels
+
+#: Steps of one precomputed block of :meth:`PhaseBasis.step` (0.5 s at 1 kHz).
+BLOCK = 512
 
 
 def default_centres(n_basis: int, tau_s: float, duration: float) -> np.ndarray:
@@ -73,6 +77,10 @@ class PhaseBasis:
 
     The phase is integrated exactly, ``s ← s·exp(−dt/τ_s)``, so after any sequence of
     steps ``s = exp(−t/τ_s)`` up to rounding.
+
+    While ``dt`` stays the same, :meth:`step` serves ``s``, ``t`` and ``g`` from a block of
+    :data:`BLOCK` steps computed ahead with the same operations (the same numbers as one
+    step at a time; a different ``dt`` starts a new block from the current phase).
     """
 
     def __init__(
@@ -118,9 +126,53 @@ class PhaseBasis:
         self.s = 1.0
         self.t = 0.0
         self._g = gaussian_basis(self.s, self.centres, self.widths)
+        self._block_dt: float | None = None
+        self._next = self._size = 0
 
     def step(self, dt: float) -> np.ndarray:
         """Advance the phase by ``dt`` [s] and return ``g(s)`` at the new phase (N,)."""
+        if not self.freeze:
+            k = self._next
+            if k == self._size or dt != self._block_dt:
+                self._fill(dt)
+                k = 0
+            self.s, self.t, self._g = self._block[k]
+            self._next = k + 1
+        return self._g
+
+    def _fill(self, dt: float) -> None:
+        """The next :data:`BLOCK` steps of ``dt`` from the current phase (what :meth:`_one_step` gives)."""
+        n, nb = BLOCK, self.n_basis
+        factor = math.exp(-dt / self.tau_s)
+        s, t = np.empty(n), np.empty(n)
+        kern = load_kernels("compliant_hand.controllers.kernels")
+        g = np.empty((n, nb))
+        if kern is not None:
+            d = np.empty((n, nb))
+            kern.basis_block(self.s, self.t, factor, dt, self.centres, self._neg_half_h, s, t, d)
+            w = np.exp(d, out=d)
+            kern.basis_normalise(w, self._ones, self._g, g)
+        else:
+            phase, time = self.s, self.t
+            for k in range(n):
+                phase *= factor
+                time += dt
+                s[k], t[k] = phase, time
+            d = s[:, None] - self.centres
+            d *= d
+            d *= self._neg_half_h
+            w = np.exp(d, out=d)
+            prev = self._g
+            for k in range(n):
+                total = w[k].dot(self._ones)
+                g[k] = w[k] / total if total > 0.0 else prev  # underflow everywhere: keep g
+                prev = g[k]
+        g.setflags(write=False)
+        self._block = list(zip(s.tolist(), t.tolist(), g, strict=True))
+        self._block_dt, self._next, self._size = dt, 0, n
+
+    def _one_step(self, dt: float) -> np.ndarray:
+        """One step computed on its own (the reference :meth:`step` agrees with)."""
         if not self.freeze:
             self.s *= math.exp(-dt / self.tau_s)
             self.t += dt
@@ -132,6 +184,7 @@ class PhaseBasis:
             if total > 0.0:
                 self._g = w / total
             # else: every Gaussian underflowed (s far beyond the last centre): keep g
+            self._block_dt = None  # the block no longer continues from here
         return self._g
 
     @property

@@ -29,11 +29,13 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import ClassVar, NamedTuple
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers import layout as L
+from compliant_hand.controllers.compiled import CompiledStep
 from compliant_hand.controllers.gains import (
     DEFAULT_CONTROL_DT,
     DefaultGains,
@@ -46,13 +48,17 @@ from compliant_hand.controllers.gains import (
 from compliant_hand.controllers.model_terms import (
     BUILTIN_TERM_TYPES,
     MODEL_TERMS,
+    Gravity,
     ModelTerm,
+    NoModel,
     resolve_model_term,
 )
+from compliant_hand.controllers.outputs import ControlOutput, Gains, holds
 from compliant_hand.controllers.safety import TargetFilter, per_joint
 from compliant_hand.controllers.watchdog import SensorWatchdog
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
 from compliant_hand.hand_model import HandModel, check_vector
+from compliant_hand.hand_model.jit import load_kernels
 
 __all__ = [
     "DEFAULT_CONTROL_DT",
@@ -67,48 +73,8 @@ __all__ = [
 #: The registered model-term names (a live view of :data:`MODEL_TERMS`' keys).
 TAU_MODELS = MODEL_TERMS.keys()
 
-
-class ControlOutput(NamedTuple):
-    """Result of one :meth:`Controller.compute` call (arrays are (nv,), Pinocchio order).
-
-    Arrays are owned by the caller, except that constant gains of the baselines and the
-    zero model term of ``"none"`` are shared read-only arrays.
-
-    Attributes:
-        tau: joint torque to apply, saturated at the effort limits [N m].
-        stiffness: diagonal of K_s used this step [N m/rad].
-        damping: diagonal of K_d used this step [N m s/rad].
-        feedforward: the seed's feedforward v (enters as ``−v``) [N m].
-        cost: tracking cost J_e = ½ εᵀ M(q) ε [J].
-        tau_model: the model term τ_model (zeros for ``"none"``) [N m].
-        q_des: the filtered target ``q_target`` that was tracked [rad].
-        saturated: which joints were clipped at the effort limit (bool).
-        tau_unsaturated: the torque before saturation [N m].
-    """
-
-    tau: np.ndarray
-    stiffness: np.ndarray
-    damping: np.ndarray
-    feedforward: np.ndarray
-    cost: float
-    tau_model: np.ndarray
-    q_des: np.ndarray
-    saturated: np.ndarray
-    tau_unsaturated: np.ndarray
-
-
-class Gains(NamedTuple):
-    """The current gains of a controller, as returned by :meth:`Controller.gains` ((nv,) each).
-
-    Attributes:
-        stiffness: diagonal of K_s [N m/rad].
-        damping: diagonal of K_d [N m s/rad].
-        feedforward: v, entering the torque as ``−v`` [N m].
-    """
-
-    stiffness: np.ndarray
-    damping: np.ndarray
-    feedforward: np.ndarray
+_ND, _F64 = np.ndarray, np.dtype(np.float64)
+_new_output = tuple.__new__  # a ControlOutput without NamedTuple.__new__'s extra call (hot path)
 
 
 def pd_gains(
@@ -124,19 +90,7 @@ def pd_gains(
     return m * w * w, 2.0 * damping_ratio * w * m
 
 
-def _holds(held: np.ndarray, given: npt.ArrayLike) -> bool:
-    """Whether ``given`` is ``held`` or has the same shape and values (cheap)."""
-    if given is held:
-        return True
-    if type(given) is not np.ndarray:
-        try:
-            given = np.asarray(given, dtype=np.float64)
-        except (TypeError, ValueError):
-            return False
-    return given.shape == held.shape and bool((given == held).all())
-
-
-class Controller(ABC):
+class Controller(CompiledStep, ABC):
     """Base class: state in, saturated torque out (see the module docstring for the pipeline).
 
     **Writing a controller.** Subclass, give it a ``name`` and implement two public hooks:
@@ -243,16 +197,34 @@ class Controller(ABC):
                 )
             except TypeError as exc:
                 raise InvalidParameterError(f"sensor_watchdog: {exc}") from None
-        self._last_tau = np.zeros(nv)
-        self._have_tau = False
-        self._neg_limit = -self.effort_limit
+        self._pack()
         self._zeros = np.zeros(nv)
         self._zeros.setflags(write=False)
-        self._shape = (nv,)
+        self._shape, self._out_shape = (nv,), (L.OUT_ROWS, nv)
         self._started = False
-        self.saturation_count = 0  # joint entries saturated since reset
-        self.saturated_steps = 0  # steps with at least one saturated joint
-        self.steps = 0
+        self._kernels = load_kernels("compliant_hand.controllers.kernels")
+        self._fast = None  # a subclass's compiled law (advance, gains, torque), when kernels run
+        self._fused = None  # a subclass's compiled whole step (built-in gravity or no model term)
+        term = type(self.model_term)
+        self._gravity_term = term is Gravity
+        if term is NoModel:
+            self._none = self.model_term(hand, None, self._zeros, None, None, None, self.pi)  # type: ignore[arg-type]
+        self._builtin_term = term is Gravity or term is NoModel
+
+    @property
+    def saturation_count(self) -> int:
+        """Joint entries saturated since the reset."""
+        return int(self._cst[L.CS_SAT])
+
+    @property
+    def saturated_steps(self) -> int:
+        """Steps with at least one saturated joint since the reset."""
+        return int(self._cst[L.CS_SAT_STEPS])
+
+    @property
+    def steps(self) -> int:
+        """Steps that produced a torque since the reset."""
+        return int(self._cst[L.CS_STEPS])
 
     # ------------------------------------------------------------------ interface
     def reset(self, q0: npt.ArrayLike | None = None) -> None:
@@ -263,10 +235,7 @@ class Controller(ABC):
         """
         q0 = self.hand.neutral() if q0 is None else check_vector(q0, self.nv, "q0")
         self.target_filter.reset(q0)
-        self.saturation_count = 0
-        self.saturated_steps = 0
-        self.steps = 0
-        self._have_tau = False
+        self._cst[:] = 0
         if self.watchdog is not None:
             self.watchdog.reset()
         self._reset()
@@ -319,57 +288,90 @@ class Controller(ABC):
             raise InvalidParameterError(f"dt must be finite and > 0 [s], got {dt!r}")
         hand = self.hand
         if model_updated:
-            if not (_holds(hand.q, q) and _holds(hand.v, v)):
+            if not (holds(hand.q, q) and holds(hand.v, v)):
                 raise InvalidStateError(
                     "compute(model_updated=True): the hand model does not hold this q and v; "
                     "call hand.update(q, v) first, or leave model_updated=False"
                 )
         else:
             hand.update(q, v)
-        q = hand.q
+        q = hand.q  # the validated, read-only copies
         v = hand.v
         M = hand.mass_matrix(copy=False)  # raises if the model changed since the update
         if a_des is not None:
             a_des = check_vector(a_des, self.nv, "a_des")
         if not self._started:
             self.reset(q)
+        if self._fused is not None and v_des is None:  # everything in one compiled call
+            if not (type(q_des) is _ND and q_des.dtype is _F64 and q_des.shape == self._shape):
+                q_des = self.target_filter._numeric(q_des, "q_des")
+            return self._fused(q_des, dt, -1 if fresh is None else int(bool(fresh)), q, v, M)
         flt = self.target_filter
-        q_target = flt.filter(q_des, dt, fresh)
-        e = q - q_target
-        v_d = None if v_des is None else flt.filter_velocity(v_des)
-        e_dot = v if v_d is None else v - v_d
-        eps = e_dot + self.pi * e
-        cost = 0.5 * float(eps @ M @ eps)
+        kern = self._kernels
+        if kern is None:
+            q_target = flt.filter(q_des, dt, fresh)
+            e = q - q_target
+            v_d = None if v_des is None else flt.filter_velocity(v_des)
+            e_dot = v if v_d is None else v - v_d
+            eps = e_dot + self.pi * e
+            cost = 0.5 * float(eps @ M @ eps)
+        else:  # the same numbers, compiled (layout: the packed state, the output rows)
+            raw = flt._numeric(q_des, "q_des")
+            v_d = None if v_des is None else flt.filter_velocity(v_des)
+            e_dot = v if v_d is None else v - v_d
+            code = -1 if fresh is None else int(bool(fresh))
+            out = np.empty((L.OUT_ROWS, self.nv))
+            if self._fused is not None:  # everything in one call (v_des given)
+                return self._fused(raw, dt, code, q, e_dot, M)
+            cost = kern.control_errors(raw, dt, code, flt._buf, flt._fs, flt._st, q, e_dot, self.pi, M, out)
+            q_target, e, eps = out[L.O_TARGET], out[L.O_E], out[L.O_EPS]
         wd = self.watchdog
         if wd is not None:
-            wd.check(q, dt, self._last_tau if self._have_tau else None)
+            wd.check(q, dt, self._last_tau if self._cst[L.CS_HAVE_TAU] else None)
         tau_m = self.model_term(hand, M, e, e_dot, v_d, a_des, self.pi)
         if self._check_term and (type(tau_m) is not np.ndarray or tau_m.shape != self._shape):
             raise InvalidStateError(
                 f"model term {self.tau_model!r} must return an array of shape {self._shape}, "
                 f"got {type(tau_m).__name__} {getattr(tau_m, 'shape', '')}"
             )
-        self.advance(e, e_dot, eps, dt, M)
-        K, D, ff = self.gains()
-        if wd is not None and wd.active:  # flagged joints: gains ramp to the watchdog's floor
-            scale = wd.scale
-            K, D, ff = K * scale, D * scale, ff * scale
+        if self._fast is not None:
+            sat = np.empty(self.nv, dtype=bool)
+            gains = self._fast(tau_m, e, e_dot, eps, dt, M, out, sat)
+            if gains is None:
+                self._nonfinite(q)
+            tau, raw = out[L.O_TAU], out[L.O_RAW]
+            K, D, ff = gains
+        else:
+            self.advance(e, e_dot, eps, dt, M)
+            K, D, ff = self.gains()
+            if wd is not None and wd.active:  # flagged joints: gains ramp to the watchdog's floor
+                scale = wd.scale
+                K, D, ff = K * scale, D * scale, ff * scale
+            tau, sat, raw = self._torque_numpy(q, tau_m, K, D, ff, e, e_dot)
+        return _new_output(ControlOutput, (tau, K, D, ff, cost, tau_m, q_target, sat, raw))
+
+    def _torque_numpy(self, q, tau_m, K, D, ff, e, e_dot):
+        """``τ = τ_model − v − K_s e − K_d ė`` saturated at the effort limits (the reference)."""
         raw = tau_m - ff
         raw -= K * e
         raw -= D * e_dot
         # raw·0 is NaN iff an entry is non-finite; cannot happen with finite inputs, never emit it
         if not math.isfinite(raw.dot(self._zeros)):
-            raise InvalidStateError(f"{self.name} controller produced a non-finite torque at q={q.tolist()}")
+            self._nonfinite(q)
         tau = np.minimum(raw, self.effort_limit)
         np.maximum(tau, self._neg_limit, out=tau)
         sat = tau != raw
         self._last_tau[:] = tau
-        self._have_tau = True
-        self.steps += 1
+        cst = self._cst
+        cst[L.CS_HAVE_TAU] = 1
+        cst[L.CS_STEPS] += 1
         if sat.any():
-            self.saturation_count += int(np.count_nonzero(sat))
-            self.saturated_steps += 1
-        return ControlOutput(tau, K, D, ff, cost, tau_m, q_target, sat, raw)
+            cst[L.CS_SAT] += int(np.count_nonzero(sat))
+            cst[L.CS_SAT_STEPS] += 1
+        return tau, sat, raw
+
+    def _nonfinite(self, q: np.ndarray) -> None:
+        raise InvalidStateError(f"{self.name} controller produced a non-finite torque at q={q.tolist()}")
 
     def counters(self) -> dict[str, int]:
         """Target-filter counters, ``saturated`` (entries), ``saturated_steps``, the watchdog's.

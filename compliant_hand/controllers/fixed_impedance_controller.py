@@ -86,6 +86,7 @@ class FixedImpedanceController(Controller):
         for arr in (self.stiffness, self.damping, zero_ff):
             arr.setflags(write=False)  # shared with every ControlOutput
         self._constant_gains = Gains(self.stiffness, self.damping, zero_ff)
+        self._enable_constant_fast(FixedImpedanceController)
 
     def gains(self) -> Gains:
         """The constant gains (K_s [N m/rad], K_d [N m s/rad], v = 0 [N m]), read-only arrays."""

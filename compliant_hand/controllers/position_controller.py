@@ -80,6 +80,7 @@ class PositionController(Controller):
         for arr in (self.kp, self.kv, zero_ff):
             arr.setflags(write=False)  # shared with every ControlOutput
         self._constant_gains = Gains(self.kp, self.kv, zero_ff)
+        self._enable_constant_fast(PositionController)
 
     def gains(self) -> Gains:
         """The constant gains (K_p [N m/rad], K_v [N m s/rad], v = 0 [N m]), read-only arrays."""

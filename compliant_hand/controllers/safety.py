@@ -16,7 +16,31 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers import layout as L
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
+from compliant_hand.hand_model.jit import load_kernels
+
+_F64 = np.dtype(np.float64)
+#: Rows of ``TargetFilter._buf`` (indices: :mod:`~compliant_hand.controllers.layout` ``F_*``).
+FILTER_ROW_NAMES = ("lower", "upper", "max_velocity", "step", "valid", "target", "raw_last")
+_LO, _HI, _VMAX, _STEP, _VALID, _TARGET, _RAW = (
+    L.F_LO,
+    L.F_HI,
+    L.F_VMAX,
+    L.F_STEP,
+    L.F_VALID,
+    L.F_TARGET,
+    L.F_RAW,
+)
+_SINCE, _STEP_DT = L.FS_SINCE, L.FS_STEP_DT
+_HAVE_VALID, _HAVE_TARGET, _HAVE_RAW = L.ST_HAVE_VALID, L.ST_HAVE_TARGET, L.ST_HAVE_RAW
+_STALE, _RATE_LIMITED, _HAS_STALE, _COUNT = L.ST_STALE, L.ST_RATE_LIMITED, L.ST_HAS_STALE, L.ST_COUNT
+_C_STEPS, _C_NONFINITE, _C_CLIPPED, _C_RATE = L.C_STEPS, L.C_NONFINITE, L.C_CLIPPED, L.C_RATE
+_C_STALE_STEPS, _C_STALE_EVENTS, _C_NONFINITE_VELOCITY = (
+    L.C_STALE_STEPS,
+    L.C_STALE_EVENTS,
+    L.C_NONFINITE_VELOCITY,
+)
 
 
 def per_joint(
@@ -72,6 +96,10 @@ class TargetFilter:
     ``rate_limited`` (entries slowed by the velocity limit); ``stale_steps`` (steps while
     stale); ``stale_events`` (transitions to stale); ``nonfinite_velocity`` (v_des entries
     replaced by 0).
+
+    The state lives in preallocated buffers updated in place (rows :data:`FILTER_ROW_NAMES` of
+    ``_buf``), so the numpy step (:meth:`_filter_numpy`, the reference) and the compiled
+    one (:mod:`~compliant_hand.controllers.kernels`) share it.
     """
 
     COUNTERS = (
@@ -93,45 +121,57 @@ class TargetFilter:
         stale_after: float | None = 0.5,
     ):
         self.nv = int(nv)
-        self.lower = _per_joint(lower, self.nv, "lower", -math.inf)
-        self.upper = _per_joint(upper, self.nv, "upper", math.inf)
-        if (self.lower > self.upper).any():
+        lower = _per_joint(lower, self.nv, "lower", -math.inf)
+        upper = _per_joint(upper, self.nv, "upper", math.inf)
+        if (lower > upper).any():
             raise InvalidParameterError("lower joint limits must not exceed upper ones")
         vmax = _per_joint(max_velocity, self.nv, "max_velocity", math.inf)
         vmax[~(vmax > 0)] = np.inf
-        self.max_velocity = vmax
-        self._rate_limited = bool(np.isfinite(vmax).any())
         if stale_after is not None and not (math.isfinite(stale_after) and stale_after > 0):
             raise InvalidParameterError(f"stale_after must be > 0 [s] or None, got {stale_after!r}")
         self.stale_after = None if stale_after is None else float(stale_after)
-        self._target: np.ndarray | None = None
-        self._step_dt: float | None = None
-        self._zeros = np.zeros(self.nv)
+        self._buf = np.zeros((L.FILTER_ROWS, self.nv))
+        self._buf[_LO], self._buf[_HI], self._buf[_VMAX] = lower, upper, vmax
+        self.lower, self.upper, self.max_velocity = self._buf[_LO], self._buf[_HI], self._buf[_VMAX]
+        self._fs = np.array([0.0, math.inf if stale_after is None else self.stale_after, math.nan])
+        self._st = np.zeros(L.FILTER_INTS, dtype=np.int64)  # flags, then the counters
+        self._st[_RATE_LIMITED] = bool(np.isfinite(vmax).any())
+        self._st[_HAS_STALE] = stale_after is not None
         self._finite = np.empty(self.nv, dtype=bool)  # scratch for the finiteness test
+        self._kernels = load_kernels("compliant_hand.controllers.kernels")
         self.reset()
 
     def reset(self, q0: npt.ArrayLike | None = None) -> None:
         """Forget the history; hold ``q0`` (clipped to the limits) as the current target."""
-        self._counts = dict.fromkeys(self.COUNTERS, 0)
-        self._raw_last: np.ndarray | None = None
-        self._since_new = 0.0
-        self.stale = False
-        if q0 is None:
-            self._target = None
-            self._valid: np.ndarray | None = None
-        else:
+        st = self._st
+        st[_COUNT:] = 0
+        st[_HAVE_VALID] = st[_HAVE_TARGET] = st[_HAVE_RAW] = st[_STALE] = 0
+        self._fs[_SINCE] = 0.0
+        if q0 is not None:
             q0_arr = np.clip(np.asarray(q0, dtype=float).reshape(self.nv), self.lower, self.upper)
-            self._target = q0_arr.copy()
-            self._valid = q0_arr.copy()
+            self._buf[_TARGET] = q0_arr
+            self._buf[_VALID] = q0_arr
+            st[_HAVE_VALID] = st[_HAVE_TARGET] = 1
+
+    def _rehome(self, buf: np.ndarray, fs: np.ndarray, st: np.ndarray) -> None:
+        """Move the state into the given views (a controller's packed buffers); values kept."""
+        buf[:], fs[:], st[:] = self._buf, self._fs, self._st
+        self._buf, self._fs, self._st = buf, fs, st
+        self.lower, self.upper, self.max_velocity = buf[_LO], buf[_HI], buf[_VMAX]
+
+    @property
+    def stale(self) -> bool:
+        """Whether no new target arrived for ``stale_after`` seconds."""
+        return bool(self._st[_STALE])
 
     @property
     def target(self) -> np.ndarray | None:
         """The last filtered target (nv,) [rad] (``None`` before the first target/reset)."""
-        return None if self._target is None else self._target.copy()
+        return self._buf[_TARGET].copy() if self._st[_HAVE_TARGET] else None
 
     def counters(self) -> dict[str, int]:
         """Intervention counts since the last reset."""
-        return dict(self._counts)
+        return dict(zip(self.COUNTERS, self._st[_COUNT:].tolist(), strict=True))
 
     def filter(self, q_des: npt.ArrayLike, dt: float, fresh: bool | None = None) -> np.ndarray:
         """Filtered target for this step (nv,) [rad] (a new array).
@@ -147,62 +187,74 @@ class TargetFilter:
         if not (0.0 <= dt < math.inf):  # also rejects NaN
             raise InvalidParameterError(f"TargetFilter: dt must be finite and >= 0 [s], got {dt!r}")
         raw = self._numeric(q_des, "q_des")
-        c = self._counts
-        c["steps"] += 1
-        all_finite = np.count_nonzero(np.isfinite(raw, out=self._finite)) == self.nv
-        if self._valid is None:  # first target without reset: start from the limits' midpoint (or 0)
+        out = np.empty(self.nv)
+        if self._kernels is None:
+            self._filter_numpy(raw, dt, fresh, out)
+        else:
+            code = -1 if fresh is None else int(bool(fresh))
+            self._kernels.filter_into(raw, dt, code, self._buf, self._fs, self._st, out)
+        return out
+
+    def _filter_numpy(self, raw: np.ndarray, dt: float, fresh: bool | None, out: np.ndarray) -> None:
+        """The reference step: ``raw`` checked by :meth:`_numeric`, the result written to ``out``."""
+        st, buf = self._st, self._buf
+        st[_C_STEPS] += 1
+        nfin = np.count_nonzero(np.isfinite(raw, out=self._finite))
+        all_finite = nfin == self.nv
+        if not st[_HAVE_VALID]:  # first target without reset: start from the limits' midpoint (or 0)
             mid = 0.5 * (self.lower + self.upper)
-            self._valid = np.clip(np.where(np.isfinite(mid), mid, 0.0), self.lower, self.upper)
-            self._target = None
+            buf[_VALID] = np.clip(np.where(np.isfinite(mid), mid, 0.0), self.lower, self.upper)
+            st[_HAVE_VALID], st[_HAVE_TARGET] = 1, 0
         if all_finite:
             valid = raw
         else:
-            finite = np.isfinite(raw)
-            c["nonfinite"] += int(self.nv - np.count_nonzero(finite))
-            valid = np.where(finite, raw, self._valid)
+            st[_C_NONFINITE] += self.nv - nfin
+            valid = np.where(self._finite, raw, buf[_VALID])
         clipped = np.maximum(valid, self.lower)
         np.minimum(clipped, self.upper, out=clipped)  # a new array: never aliases the caller's
         n_clip = int(np.count_nonzero(clipped != valid))
         if n_clip:
-            c["clipped"] += n_clip
-        self._valid = clipped
+            st[_C_CLIPPED] += n_clip
+        buf[_VALID] = clipped
         # staleness watchdog
         if fresh is None:
-            last = self._raw_last
-            fresh = all_finite and (last is None or bool((raw != last).any()))
+            fresh = all_finite and (not st[_HAVE_RAW] or bool((raw != buf[_RAW]).any()))
         if all_finite:
-            self._raw_last = raw.copy()
+            buf[_RAW] = raw
+            st[_HAVE_RAW] = 1
         if fresh:
-            self._since_new = 0.0
-            self.stale = False
+            self._fs[_SINCE] = 0.0
+            st[_STALE] = 0
         else:
-            self._since_new += dt
-            if self.stale_after is not None and self._since_new >= self.stale_after:
-                if not self.stale:
-                    c["stale_events"] += 1
-                self.stale = True
-        if self.stale:
-            c["stale_steps"] += 1
+            self._fs[_SINCE] += dt
+            if self.stale_after is not None and self._fs[_SINCE] >= self.stale_after:
+                if not st[_STALE]:
+                    st[_C_STALE_EVENTS] += 1
+                st[_STALE] = 1
+        if st[_STALE]:
+            st[_C_STALE_STEPS] += 1
         # rate limit from the previous filtered target
-        prev = self._target
-        if prev is None or not self._rate_limited:
-            out = clipped
+        if not st[_HAVE_TARGET] or not st[_RATE_LIMITED]:
+            out[:] = clipped
         else:
-            if dt != self._step_dt:
-                self._step = self.max_velocity * dt
-                self._step_dt = dt
-            lo = prev - self._step
-            out = np.maximum(clipped, lo)
-            np.add(prev, self._step, out=lo)
+            prev, step = buf[_TARGET], buf[_STEP]
+            if dt != self._fs[_STEP_DT]:
+                np.multiply(self.max_velocity, dt, out=step)
+                self._fs[_STEP_DT] = dt
+            lo = prev - step
+            np.maximum(clipped, lo, out=out)
+            np.add(prev, step, out=lo)
             np.minimum(out, lo, out=out)
             n_rate = int(np.count_nonzero(out != clipped))
             if n_rate:
-                c["rate_limited"] += n_rate
-        self._target = out
-        return out.copy()
+                st[_C_RATE] += n_rate
+        buf[_TARGET] = out
+        st[_HAVE_TARGET] = 1
 
     def _numeric(self, value: npt.ArrayLike, name: str) -> np.ndarray:
         """``value`` as a float64 (nv,) array; non-finite entries are allowed (the filter handles them)."""
+        if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (self.nv,):
+            return value
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -218,7 +270,7 @@ class TargetFilter:
         arr = self._numeric(v_des, "v_des")
         finite = np.isfinite(arr)
         if not finite.all():
-            self._counts["nonfinite_velocity"] += int(self.nv - np.count_nonzero(finite))
+            self._st[_C_NONFINITE_VELOCITY] += int(self.nv - np.count_nonzero(finite))
             arr = np.where(finite, arr, 0.0)
         return arr
 

@@ -25,8 +25,22 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers import layout as L
 from compliant_hand.controllers.safety import per_joint
 from compliant_hand.exceptions import InvalidParameterError
+from compliant_hand.hand_model.jit import load_kernels
+
+_VLIM, _THR, _JUMP, _PREV, _STILL, _HOLD, _SCALE = (
+    L.W_VLIM,
+    L.W_THR,
+    L.W_JUMP,
+    L.W_PREV,
+    L.W_STILL,
+    L.W_HOLD,
+    L.W_SCALE,
+)
+_HAVE_PREV, _TIMING, _ACTIVE = L.WS_HAVE_PREV, L.WS_TIMING, L.WS_ACTIVE
+_FROZEN, _JUMPS, _FLAGGED = L.WS_FROZEN, L.WS_JUMPS, L.WS_FLAGGED
 
 
 class SensorWatchdog:
@@ -86,28 +100,45 @@ class SensorWatchdog:
             float(ramp_time),
             float(gain_floor),
         )
-        self._torque_threshold = self.frozen_torque * self.effort_limit
+        nv = self.nv
+        self._buf = np.zeros((L.WATCHDOG_ROWS, nv))  # rows: layout.W_* (velocity limit ... scale)
+        self._buf[_VLIM] = self.velocity_limit
+        self._buf[_THR] = self.frozen_torque * self.effort_limit
+        self._flags = np.zeros((2, nv), dtype=bool)  # rows: frozen, flagged
+        self._fs = np.array(
+            [math.nan, self.noise_floor, self.jump_margin, self.frozen_time, self.hold_time]
+            + [self.ramp_time, self.gain_floor]
+        )
+        self._st = np.zeros(6, dtype=np.int64)  # have_prev, timing, active, then the counters
+        self._step = np.empty(nv)
+        self._moved = np.empty(nv, dtype=bool)
+        self._pushed = np.empty(nv, dtype=bool)
+        self.frozen, self.flagged = self._flags[0], self._flags[1]
+        self.scale = self._buf[_SCALE]
+        self._kernels = load_kernels("compliant_hand.controllers.kernels")
         self.reset()
 
     def reset(self) -> None:
         """Forget the history; every joint is trusted and at full gain."""
-        self._q: np.ndarray | None = None
-        self._dt: float | None = None
-        self._step = np.empty(self.nv)
-        self._moved = np.empty(self.nv, dtype=bool)
-        self._pushed = np.empty(self.nv, dtype=bool)
-        self._timing = False  # some joint's frozen timer runs
-        self._still = np.zeros(self.nv)  # time the reading has been frozen under large torque [s]
-        self._hold = np.zeros(self.nv)  # remaining jump hold [s]
-        self.frozen = np.zeros(self.nv, dtype=bool)
-        self.flagged = np.zeros(self.nv, dtype=bool)
-        self.scale = np.ones(self.nv)
-        self.active = False  # any joint flagged or not yet back at full gain
-        self._counts = dict.fromkeys(self.COUNTERS, 0)
+        self._st[:] = 0
+        self._buf[_STILL:_SCALE] = 0.0  # still (time frozen under large torque [s]), hold [s]
+        self._buf[_SCALE] = 1.0
+        self._flags[:] = False
+
+    def _rehome(self, buf: np.ndarray, fs: np.ndarray, st: np.ndarray) -> None:
+        """Move the state into the given views (a controller's packed buffers); values kept."""
+        buf[:], fs[:], st[:] = self._buf, self._fs, self._st
+        self._buf, self._fs, self._st = buf, fs, st
+        self.scale = buf[_SCALE]
+
+    @property
+    def active(self) -> bool:
+        """Whether any joint is flagged or not yet back at full gain."""
+        return bool(self._st[_ACTIVE])
 
     def counters(self) -> dict[str, int]:
         """``sensor_frozen``, ``sensor_jumps`` (events) and ``sensor_flagged_steps`` since the reset."""
-        return dict(self._counts)
+        return dict(zip(self.COUNTERS, self._st[L.WS_COUNT :].tolist(), strict=True))
 
     def check(self, q: np.ndarray, dt: float, tau: np.ndarray | None) -> None:
         """Update the flags and the gain scale with this step's reading ``q`` [rad].
@@ -117,49 +148,63 @@ class SensorWatchdog:
             dt: time since the previous reading [s].
             tau: the torque commanded on the previous step (nv,) [N m], ``None`` at the start.
         """
-        prev = self._q
-        if prev is None:
-            self._q = q.copy()
+        if self._kernels is not None:
+            have = tau is not None
+            self._kernels.watchdog_check(
+                q, dt, tau if have else q, have, self._buf, self._flags, self._fs, self._st
+            )
+            return
+        self._check_numpy(q, dt, tau)
+
+    def _check_numpy(self, q: np.ndarray, dt: float, tau: np.ndarray | None) -> None:
+        """The reference step (the compiled kernel computes the same, in place)."""
+        st, buf = self._st, self._buf
+        prev = buf[_PREV]
+        if not st[_HAVE_PREV]:
+            prev[:] = q
+            st[_HAVE_PREV] = 1
             return
         step, moved, pushed = self._step, self._moved, self._pushed
         np.subtract(q, prev, out=step)
         np.abs(step, out=step)
         prev[:] = q
-        if dt != self._dt:  # cache the jump threshold for a constant control period
-            self._jump = self.velocity_limit * dt + self.jump_margin
-            self._dt = dt
-        np.greater(step, self._jump, out=moved)
+        jump, still, hold = buf[_JUMP], buf[_STILL], buf[_HOLD]
+        if dt != self._fs[0]:  # cache the jump threshold for a constant control period
+            np.add(self.velocity_limit * dt, self.jump_margin, out=jump)
+            self._fs[0] = dt
+        np.greater(step, jump, out=moved)
         if moved.any():
-            self._counts["sensor_jumps"] += int(np.count_nonzero(moved))
-            self._hold[moved] = self.hold_time
-            self.active = True
+            st[_JUMPS] += int(np.count_nonzero(moved))
+            hold[moved] = self.hold_time
+            st[_ACTIVE] = 1
         np.greater(step, self.noise_floor, out=moved)  # now: the reading changed
         if tau is not None:
             np.abs(tau, out=step)
-            np.greater_equal(step, self._torque_threshold, out=pushed)
+            np.greater_equal(step, buf[_THR], out=pushed)
             np.greater(pushed, moved, out=pushed)  # pushed hard and not moving
-            if self._timing or pushed.any():
-                self._still = np.where(pushed, self._still + dt, 0.0)
-                self._timing = bool(pushed.any())
-                newly = (self._still >= self.frozen_time) & ~self.frozen
+            if st[_TIMING] or pushed.any():
+                still[:] = np.where(pushed, still + dt, 0.0)
+                st[_TIMING] = bool(pushed.any())
+                newly = (still >= self.frozen_time) & ~self.frozen
                 if newly.any():
-                    self._counts["sensor_frozen"] += int(np.count_nonzero(newly))
+                    st[_FROZEN] += int(np.count_nonzero(newly))
                     self.frozen |= newly
-                    self.active = True
-        if not self.active:
+                    st[_ACTIVE] = 1
+        if not st[_ACTIVE]:
             return
         self.frozen &= ~moved  # cleared as soon as the reading changes again
-        np.subtract(self._hold, dt, out=self._hold)
-        np.maximum(self._hold, 0.0, out=self._hold)
-        flagged = self.frozen | (self._hold > 0)
-        self.flagged = flagged
+        np.subtract(hold, dt, out=hold)
+        np.maximum(hold, 0.0, out=hold)
+        flagged = self.flagged
+        np.greater(hold, 0, out=flagged)
+        flagged |= self.frozen
         n = int(np.count_nonzero(flagged))
-        self._counts["sensor_flagged_steps"] += n
+        st[_FLAGGED] += n
         rate = (1.0 - self.gain_floor) * dt / self.ramp_time
-        self.scale = np.where(
+        self.scale[:] = np.where(
             flagged, np.maximum(self.scale - rate, self.gain_floor), np.minimum(self.scale + rate, 1.0)
         )
-        self.active = bool(n) or bool((self.scale < 1.0).any())
+        st[_ACTIVE] = bool(n) or bool((self.scale < 1.0).any())
 
     def params(self) -> dict:
         """JSON-serialisable parameters."""

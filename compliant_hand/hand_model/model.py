@@ -22,6 +22,7 @@ Example:
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -36,15 +37,18 @@ from compliant_hand.hand_model.description import (
     Description,
     default_package_dirs,
 )
+from compliant_hand.hand_model.joint_data import JointData
 from compliant_hand.hand_model.loaders import describe, load_mujoco, load_urdf
-from compliant_hand.hand_model.validation import check_vector
+from compliant_hand.hand_model.validation import check_state, check_vector
 
 STANDARD_GRAVITY = 9.81  # [m/s^2]
+_NLE, _CORIOLIS, _FK = 1, 2, 4  # HandModel._lazy bits
+_ND, _F64, _frombuffer = np.ndarray, np.dtype(np.float64), np.frombuffer
 
 __all__ = ["STANDARD_GRAVITY", "HandModel", "check_vector"]
 
 
-class HandModel:
+class HandModel(JointData):
     """Dynamics of a fixed-base hand through Pinocchio.
 
     Args:
@@ -121,7 +125,19 @@ class HandModel:
             description = Description("urdf", Path(self.source), default_package_dirs(Path(self.source)))
         self.description: Description | None = description
         self._updated = False
-        self._have_nle = self._have_coriolis = self._have_fk = False
+        self._lazy = 0  # bits: _NLE, _CORIOLIS, _FK computed at the current state
+        self._nv, self._shape = nv, (nv,)
+        self._zero_v = np.zeros(nv)
+        self._zero_v.setflags(write=False)
+        self._bind_data()
+
+    def _bind_data(self) -> None:
+        """Cache views of data.M, data.g, data.C (each ``data.M`` builds a new array).
+
+        Pinocchio fills them in place; a replaced ``self.data`` is noticed and re-read.
+        """
+        self._bound = self.data
+        self._Mv, self._gv, self._Cv = self.data.M, self.data.g, self.data.C
 
     # ------------------------------------------------------------------ loaders
     @classmethod
@@ -253,56 +269,6 @@ class HandModel:
 
     # ------------------------------------------------------------------ properties
     @property
-    def nq(self) -> int:
-        """Number of configuration variables."""
-        return self.model.nq
-
-    @property
-    def nv(self) -> int:
-        """Number of joints (velocity variables)."""
-        return self.model.nv
-
-    @property
-    def lower(self) -> np.ndarray:
-        """Lower joint limits (nv,) [rad]."""
-        return self.model.lowerPositionLimit.copy()
-
-    @property
-    def upper(self) -> np.ndarray:
-        """Upper joint limits (nv,) [rad]."""
-        return self.model.upperPositionLimit.copy()
-
-    @property
-    def effort_limit(self) -> np.ndarray:
-        """Joint torque limits (nv,) [N m]."""
-        return self.model.effortLimit.copy()
-
-    @property
-    def velocity_limit(self) -> np.ndarray:
-        """Joint velocity limits (nv,) [rad/s]."""
-        return self.model.velocityLimit.copy()
-
-    @property
-    def damping(self) -> np.ndarray:
-        """Viscous joint damping from the description (nv,) [N m s/rad]."""
-        return self.model.damping.copy()
-
-    @property
-    def friction(self) -> np.ndarray:
-        """Coulomb friction (MuJoCo ``frictionloss``) from the description (nv,) [N m]."""
-        return self.model.friction.copy()
-
-    @property
-    def armature(self) -> np.ndarray:
-        """Rotor inertia added to M(q)'s diagonal (nv,) [kg m^2]."""
-        return self.model.armature.copy()
-
-    @property
-    def gravity_vector(self) -> np.ndarray:
-        """Gravity in the base frame (3,) [m/s^2]."""
-        return self.model.gravity.linear.copy()
-
-    @property
     def q(self) -> np.ndarray:
         """Configuration of the last update (read-only copy) [rad]."""
         return self._q
@@ -367,16 +333,38 @@ class HandModel:
         Raises:
             InvalidStateError: wrong size or non-finite entries.
         """
-        nv = self.model.nv
-        q = check_vector(q, nv, "q")
-        v = np.zeros(nv) if v is None else check_vector(v, nv, "v")
-        q.flags.writeable = False
-        v.flags.writeable = False
+        shape = self._shape
+        if (  # the fast path of check_state, inlined (the hot loop calls this every step)
+            type(q) is _ND
+            and type(v) is _ND
+            and q.dtype is _F64
+            and v.dtype is _F64
+            and q.shape == shape
+            and v.shape == shape
+            and math.isfinite((both := _frombuffer(q.tobytes() + v.tobytes())).dot(both))
+        ):
+            q, v = both[: self._nv], both[self._nv :]  # read-only copies
+        elif v is None:
+            q, v = check_vector(q, self._nv, "q"), self._zero_v
+            q.setflags(write=False)
+        else:
+            q, v = check_state(q, v, self._nv)
         self._q, self._v = q, v
-        pin.crba(self.model, self.data, q)
-        pin.computeGeneralizedGravity(self.model, self.data, q)
+        model, data = self.model, self.data
+        pin.crba(model, data, q)
+        pin.computeGeneralizedGravity(model, data, q)
         self._updated = True
-        self._have_nle = self._have_coriolis = self._have_fk = False
+        self._lazy = 0  # nothing of nle, C, kinematics computed at this state yet
+        return self
+
+    def _update_trusted(self, q: np.ndarray, v: np.ndarray) -> HandModel:
+        """:meth:`update` after validation: ``q``, ``v`` are finite float64 (nv,) arrays we own."""
+        self._q, self._v = q, v
+        model, data = self.model, self.data
+        pin.crba(model, data, q)
+        pin.computeGeneralizedGravity(model, data, q)
+        self._updated = True
+        self._lazy = 0
         return self
 
     def _require_update(self) -> None:
@@ -392,38 +380,46 @@ class HandModel:
             copy: return a copy (default). ``False`` returns Pinocchio's buffer, which the
                 next :meth:`update` overwrites.
         """
-        self._require_update()
-        M = self.data.M
+        if not self._updated:
+            self._require_update()
+        if self.data is not self._bound:
+            self._bind_data()
+        M = self._Mv
         if self._symmetrize:
             M[self._lower_tri] = M.T[self._lower_tri]
         return M.copy() if copy else M
 
     def gravity(self, copy: bool = True) -> np.ndarray:
         """Generalized gravity g(q) (nv,) [N m]: the torque that holds the hand still."""
-        self._require_update()
-        return self.data.g.copy() if copy else self.data.g
+        if not self._updated:
+            self._require_update()
+        if self.data is not self._bound:
+            self._bind_data()
+        return self._gv.copy() if copy else self._gv
 
     def nonlinear_effects(self, copy: bool = True) -> np.ndarray:
         """C(q, v) v + g(q) (nv,) [N m]; MuJoCo's ``qfrc_bias``."""
         self._require_update()
-        if not self._have_nle:
+        if not self._lazy & _NLE:
             pin.nonLinearEffects(self.model, self.data, self._q, self._v)
-            self._have_nle = True
+            self._lazy |= _NLE
         return self.data.nle.copy() if copy else self.data.nle
 
     def coriolis(self, copy: bool = True) -> np.ndarray:
         """Coriolis matrix C(q, v) with Ṁ − 2C skew-symmetric (nv, nv) [N m s/rad]."""
         self._require_update()
-        if not self._have_coriolis:
+        if not self._lazy & _CORIOLIS:
             pin.computeCoriolisMatrix(self.model, self.data, self._q, self._v)
-            self._have_coriolis = True
-        return self.data.C.copy() if copy else self.data.C
+            self._lazy |= _CORIOLIS
+        if self.data is not self._bound:
+            self._bind_data()
+        return self._Cv.copy() if copy else self._Cv
 
     def _forward_kinematics(self) -> None:
         self._require_update()
-        if not self._have_fk:
+        if not self._lazy & _FK:
             pin.framesForwardKinematics(self.model, self.data, self._q)
-            self._have_fk = True
+            self._lazy |= _FK
 
     def fingertip_positions(self) -> np.ndarray:
         """Fingertip frame origins in the base frame, in ``tip_frames`` order (n_tips, 3) [m]."""

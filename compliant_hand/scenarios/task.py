@@ -27,6 +27,7 @@ from compliant_hand.scenarios.demonstrator import (
 )
 from compliant_hand.scenarios.scenario import FINGERS, ScenarioError, ScenarioSpec
 from compliant_hand.sim import Contact, HandSim, build_scene
+from compliant_hand.sim.contact import ContactReadout
 
 #: [m] smallest hand–scenery distance allowed along the reference (every 10 ms).
 PATH_MARGIN = 0.001
@@ -108,6 +109,7 @@ class Task:
                     spec.path, "objects", f"no body {name!r} in {spec.scene_path.name}; bodies: {bodies}"
                 )
             self.object_ids.append(body_id)
+        self._object_index = np.array(self.object_ids, dtype=np.intp)
         hand_bodies = {model.body(i).name for i in range(model.nbody)} & set(self._hand_link_names())
         self.hand_body_ids = np.array(
             sorted(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in hand_bodies)
@@ -118,7 +120,10 @@ class Task:
         self._geom_names = [model.geom(i).name or f"geom{i}" for i in range(model.ngeom)]
         self.finger_bodies = self._finger_bodies()
         self._classify_bodies()
-        self._wrench = np.zeros(6)
+        #: The hand contacts' normal forces every step, without Contact records (the recorder's).
+        self.contact_readout = ContactReadout(
+            model, self.sim.data, self._is_hand_body, self.body_region, self.is_object
+        )
         self._event_bodies = [self._event_body(k, e) for k, e in enumerate(spec.events)]
         self._seals = [self._seal_id(k, seal.equality) for k, seal in enumerate(spec.seals)]
         self._contype0 = model.geom_contype.copy()
@@ -128,6 +133,7 @@ class Task:
         self._down = down / np.linalg.norm(down) if np.linalg.norm(down) > 0 else np.array([0, 0, -1.0])
 
         self._done_events: set[int] = set()
+        self._settled: set[int] = set()  # lowered supports at their end pose
         self.broken_seals: dict[str, float] = {}
         self.reset()
         jm = self.sim.joint_map
@@ -244,6 +250,7 @@ class Task:
         model.geom_conaffinity[:] = self._conaffinity0
         model.geom_rgba[:] = self._rgba0
         self._done_events = set()
+        self._settled = set()
         self.broken_seals = {}
         self.sim.reset(self.q0)  # mj_resetData: mocap bodies home, every equality active again
 
@@ -259,13 +266,16 @@ class Task:
         fired = []
         model, data = self.sim.model, self.sim.data
         for k, event in enumerate(self.spec.events):
-            if t < event.t:
+            if t < event.t or k in self._settled:  # a settled support: writing it again changes nothing
                 continue
             body = self._event_bodies[k]
             if event.action == "lower_support":
-                s = minimum_jerk_fraction((t - event.t) / event.duration)
+                x = (t - event.t) / event.duration
+                s = minimum_jerk_fraction(x)
                 mocap = int(model.body_mocapid[body])
                 data.mocap_pos[mocap] = model.body_pos[body] + self._down * event.distance * s
+                if x >= 1.0:  # s is 1 from now on (x only grows with t)
+                    self._settled.add(k)
             elif k not in self._done_events:
                 geoms = np.flatnonzero(model.geom_bodyid == body)
                 model.geom_contype[geoms] = 0
@@ -287,18 +297,26 @@ class Task:
                 fired.append(seal.equality)
         return fired
 
-    def object_poses(self) -> np.ndarray:
-        """World position and quaternion (w, x, y, z) of each scenario object (n_obj, 7)."""
+    def object_poses(self, out: np.ndarray | None = None) -> np.ndarray:
+        """World position and quaternion (w, x, y, z) of each scenario object (n_obj, 7) (into ``out``)."""
         d = self.sim.data
-        return np.hstack([d.xpos[self.object_ids], d.xquat[self.object_ids]])
+        if out is None:
+            return np.hstack([d.xpos[self.object_ids], d.xquat[self.object_ids]])
+        out[:, :3] = d.xpos[self._object_index]
+        out[:, 3:] = d.xquat[self._object_index]
+        return out
 
     def joint_value(self, joint: str) -> float:
         """Position of a scene joint (a door hinge, a cap) [rad]."""
+        return float(self.sim.data.qpos[self.joint_address(joint)])
+
+    def joint_address(self, joint: str) -> int:
+        """Index in ``qpos`` of a scene joint (raises ScenarioError naming a missing one)."""
         model = self.sim.model
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)
         if jid < 0:
             raise ScenarioError(self.spec.path, "success.joint", f"no joint {joint!r} in the scene")
-        return float(self.sim.data.qpos[model.jnt_qposadr[jid]])
+        return int(model.jnt_qposadr[jid])
 
     def hand_object_contacts(self) -> list[Contact]:
         """Active contacts between a hand body and a non-hand body, hand link first.
@@ -307,32 +325,17 @@ class Task:
         is the force on body2 from the hand (world frame, from ``mj_contactForce``), so
         ``-force`` acts on the hand; ``normal`` points from the hand into the other body.
         """
-        model, data = self.sim.model, self.sim.data
-        if data.ncon == 0:
+        found = self.contact_readout.records()  # selection and mj_contactForce's (normal, tangents)
+        if found is None:
             return []
-        contact = data.contact
-        geoms = contact.geom  # (ncon, 2)
-        bodies = model.geom_bodyid[geoms]
-        is_hand = self._is_hand_body[bodies]
-        selected = np.flatnonzero((is_hand[:, 0] != is_hand[:, 1]) & (contact.efc_address >= 0))
-        if selected.size == 0:
-            return []
-        local = np.empty((selected.size, 3))  # normal, tangent1, tangent2 components
-        wrench = self._wrench
-        for k, i in enumerate(selected):
-            mujoco.mj_contactForce(model, data, int(i), wrench)
-            local[k] = wrench[:3]
+        selected, ints, hand_first, local = found
+        contact = self.sim.data.contact
         frames = contact.frame[selected].reshape(-1, 3, 3)  # rows: normal, tangents (world)
         world = np.einsum("kji,kj->ki", frames, local)  # force on geom2 from geom1
-        hand_first = is_hand[selected, 0]
         sign = np.where(hand_first, 1.0, -1.0)[:, None]
         force = world * sign  # on the other body, from the hand
         normal = frames[:, 0, :] * sign
-        pair, gpair = bodies[selected], geoms[selected]
-        hand_body = np.where(hand_first, pair[:, 0], pair[:, 1]).tolist()
-        other = np.where(hand_first, pair[:, 1], pair[:, 0]).tolist()
-        hand_geom = np.where(hand_first, gpair[:, 0], gpair[:, 1]).tolist()
-        other_geom = np.where(hand_first, gpair[:, 1], gpair[:, 0]).tolist()
+        hand_body, other, hand_geom, other_geom = ints.T.tolist()
         positions = contact.pos[selected]
         bn, gn = self._body_names, self._geom_names
         return [

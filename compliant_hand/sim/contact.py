@@ -6,6 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from compliant_hand.sim.buffers import GrowingArray
+
 
 class Contact(NamedTuple):
     """One active contact, as MuJoCo resolved it (``mj_contactForce``).
@@ -35,3 +37,188 @@ class Contact(NamedTuple):
     normal_force: float
     body1_id: int = -1
     body2_id: int = -1
+
+
+class ContactReadout:
+    """Per-step normal forces of the hand's contacts, without building :class:`Contact` records.
+
+    For each active contact between a hand body and a non-hand body (MuJoCo contact order,
+    as :meth:`~compliant_hand.scenarios.task.Task.hand_object_contacts` lists them) the
+    normal force is what ``mj_contactForce`` reports as its first component: the sum of the
+    pyramid's edge forces, in MuJoCo's order (``mju_decodePyramid``), or ``efc_force`` of the
+    normal row (elliptic cones, frictionless contacts). :meth:`read` writes them to ``out``
+    and adds each to ``acc[0 if is_object[other] else 1, region[hand body]]``.
+
+    Args:
+        model, data: the MuJoCo model and data.
+        is_hand_body, region, is_object: per MuJoCo body: a hand link, its contact region
+            (index into the acc columns), an object (else scenery).
+    """
+
+    def __init__(self, model, data, is_hand_body: np.ndarray, region: np.ndarray, is_object: np.ndarray):
+        import mujoco
+
+        from compliant_hand.hand_model.jit import load_kernels
+
+        self.model, self.data = model, data
+        self._is_hand = np.ascontiguousarray(is_hand_body, dtype=np.bool_)
+        self._region = np.ascontiguousarray(region, dtype=np.int64)
+        self._is_object = np.ascontiguousarray(is_object, dtype=np.bool_)
+        self._pyramidal = int(model.opt.cone) == int(mujoco.mjtCone.mjCONE_PYRAMIDAL)
+        self._kernels = load_kernels("compliant_hand.sim.kernels")
+        body = np.asarray(model.geom_bodyid, dtype=np.int64)  # per geom: its body and that body's facts
+        self._geom_info = np.stack([body, self._is_hand[body], self._region[body], self._is_object[body]])
+
+    def read(self, acc: np.ndarray, out: np.ndarray) -> int:
+        """This step's hand contacts: normal forces into ``out[:n]`` [N], added into ``acc``; returns n.
+
+        ``out`` must hold ``data.ncon`` entries.
+        """
+        data = self.data
+        if data.ncon == 0:
+            return 0
+        con = data.contact
+        if self._kernels is not None:
+            return self._kernels.hand_normal_forces(
+                con.geom, con.efc_address, con.dim, data.efc_force, self._geom_info, self._pyramidal, acc, out
+            )
+        return self._read_numpy(con, acc, out)
+
+    def records(self):
+        """The hand contacts for :class:`Contact` records, or None without any.
+
+        Returns ``(index, ints, hand_first, local)``: the contacts' indices in ``data.contact``,
+        rows (hand body, other body, hand geom, other geom), whether the hand is geom1, and
+        the first three components of ``mj_contactForce`` (normal, tangent 1, tangent 2) [N].
+        """
+        data = self.data
+        if data.ncon == 0:
+            return None
+        con = data.contact
+        if self._kernels is None:
+            return self._records_numpy(con)
+        ncon = data.ncon
+        idx, ints = np.empty(ncon, dtype=np.int64), np.empty((ncon, 4), dtype=np.int64)
+        first, local = np.empty(ncon, dtype=np.bool_), np.empty((ncon, 3))
+        n = self._kernels.hand_contact_records(
+            con.geom, con.efc_address, con.dim, con.friction, data.efc_force, self.model.geom_bodyid,
+            self._is_hand, self._pyramidal, idx, ints, first, local,
+        )  # fmt: skip
+        return (idx[:n], ints[:n], first[:n], local[:n]) if n else None
+
+    def _records_numpy(self, con):
+        """The reference of :meth:`records` (``mj_contactForce`` per contact)."""
+        import mujoco
+
+        model, data = self.model, self.data
+        geoms = con.geom  # (ncon, 2)
+        bodies = model.geom_bodyid[geoms]
+        is_hand = self._is_hand[bodies]
+        selected = np.flatnonzero((is_hand[:, 0] != is_hand[:, 1]) & (con.efc_address >= 0))
+        if selected.size == 0:
+            return None
+        local = np.empty((selected.size, 3))  # normal, tangent1, tangent2 components
+        wrench = np.zeros(6)
+        for k, i in enumerate(selected):
+            mujoco.mj_contactForce(model, data, int(i), wrench)
+            local[k] = wrench[:3]
+        first = is_hand[selected, 0]
+        pair, gpair = bodies[selected], geoms[selected]
+        ints = np.stack(
+            [
+                np.where(first, pair[:, 0], pair[:, 1]),
+                np.where(first, pair[:, 1], pair[:, 0]),
+                np.where(first, gpair[:, 0], gpair[:, 1]),
+                np.where(first, gpair[:, 1], gpair[:, 0]),
+            ],
+            axis=1,
+        )
+        return selected, ints, first, local
+
+    def _read_numpy(self, con, acc: np.ndarray, out: np.ndarray) -> int:
+        """The reference readout (what the kernel computes)."""
+        bodies = self.model.geom_bodyid[con.geom]
+        is_hand = self._is_hand[bodies]
+        address = con.efc_address
+        selected = np.flatnonzero((is_hand[:, 0] != is_hand[:, 1]) & (address >= 0))
+        force = self.data.efc_force
+        for n, i in enumerate(selected.tolist()):
+            adr, dim = int(address[i]), int(con.dim[i])
+            if self._pyramidal and dim > 1:
+                f = 0.0
+                for x in force[adr : adr + 2 * (dim - 1)].tolist():
+                    f += x
+            else:
+                f = float(force[adr])
+            out[n] = f
+            hand, other = (bodies[i, 0], bodies[i, 1]) if is_hand[i, 0] else (bodies[i, 1], bodies[i, 0])
+            acc[0 if self._is_object[other] else 1, self._region[hand]] += f
+        return selected.size
+
+
+class ContactForceLog:
+    """The hand's contact forces at every control step, for the force metrics.
+
+    Per step: each region's summed normal force on the objects (row 0) and on the scenery
+    (row 1), and every hand contact's normal force, in contact order; in preallocated arrays
+    (sized for ``steps``, grown when more come). :meth:`add_step` reads them from the plant
+    (a :class:`ContactReadout`, no records built); :meth:`add_contacts` from :class:`Contact`
+    records (the same numbers).
+
+    Args:
+        readout: the task's :class:`ContactReadout`.
+        region, is_object: per MuJoCo body, the hand link's region, whether it is an object.
+        n_regions: the number of regions (columns).
+        timestep: the control period [s] (the steps' times are ``k·timestep``).
+        steps: the expected number of steps.
+    """
+
+    def __init__(
+        self, readout: ContactReadout, region, is_object, n_regions: int, timestep: float, steps: int = 0
+    ):
+        self.readout, self.region, self.is_object, self.timestep = readout, region, is_object, timestep
+        self._forces = GrowingArray((), 4 * steps + 64)
+        self._region = GrowingArray((2, n_regions), steps)
+        self._times: dict[int, float] = {}  # step -> time given to add_contacts
+
+    @property
+    def forces(self) -> np.ndarray:
+        """Every hand contact's normal force, at every step, in order [N]."""
+        return self._forces.view()
+
+    @property
+    def region_forces(self) -> np.ndarray:
+        """Per step (2, n_regions): each region's summed normal force on the objects, on the scenery [N]."""
+        return self._region.view()
+
+    @property
+    def step_times(self) -> np.ndarray:
+        """The time of each step [s] (``k·timestep`` unless :meth:`add_contacts` was given one)."""
+        t = np.arange(self._region.n) * self.timestep
+        for k, value in self._times.items():
+            t[k] = value
+        return t
+
+    def add_step(self) -> np.ndarray:
+        """Account this step from the plant; returns its (2, n_regions) row."""
+        steps, forces = self._region, self._forces
+        acc = steps.room()[steps.n]
+        buf = forces.room(self.readout.data.ncon)
+        forces.n += self.readout.read(acc, buf[forces.n :])
+        steps.n += 1
+        return acc
+
+    def add_contacts(self, contacts, t: float | None = None) -> np.ndarray:
+        """Account this step from contact records; returns its (2, n_regions) row."""
+        k = self._region.n
+        acc = self._region.room()[k]
+        buf = self._forces.room(len(contacts))
+        region, is_object = self.region, self.is_object
+        for c in contacts:
+            buf[self._forces.n] = c.normal_force
+            self._forces.n += 1
+            acc[0 if is_object[c.body2_id] else 1, region[c.body1_id]] += c.normal_force
+        if t is not None:
+            self._times[k] = t
+        self._region.n = k + 1
+        return acc

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -12,6 +12,7 @@ import numpy.typing as npt
 
 from compliant_hand.exceptions import InvalidStateError, ModelLoadError
 from compliant_hand.hand_model import HandModel, check_vector
+from compliant_hand.hand_model.jit import load_kernels
 from compliant_hand.hand_model.mujoco_import import actuator_moments
 from compliant_hand.sim.actuators import (
     check_replacement,
@@ -24,6 +25,9 @@ from compliant_hand.sim.actuators import (
 from compliant_hand.sim.contact import Contact
 from compliant_hand.sim.joint_map import JointMap
 from compliant_hand.sim.scene import DEFAULT_TIMESTEP, build_hand_spec, no_description_error
+
+_new_state = tuple.__new__  # a HandState without NamedTuple.__new__'s extra call (hot path)
+_ND, _F64 = np.ndarray, np.dtype(np.float64)
 
 
 class HandState(NamedTuple):
@@ -132,7 +136,23 @@ class HandSim:
         self._ctrl_lo = lo - 1e-12
         self._ctrl_hi = hi + 1e-12
         self._qpos0 = self.data.qpos.copy()
+        self._kernels = load_kernels("compliant_hand.sim.kernels")
+        self._fast_ctrl = self._kernels is not None and self._ctrl_perm is not None  # else B⁺τ in numpy
+        if self._fast_ctrl:  # the kernels' packed inputs: (perm, actuator ids), (lo, hi), (qpos, dof) index
+            self._perm_ids = np.stack([np.asarray(self._ctrl_perm), self._actuator_ids]).astype(np.int64)
+            self._lo_hi = np.stack([self._ctrl_lo, self._ctrl_hi])
+        self._state_index = np.stack([self.joint_map.qpos_index, self.joint_map.dof_index]).astype(np.int64)
+        self._nv, self._shape = self.joint_map.nv, (self.joint_map.nv,)
+        self._bind_data()
         self.reset()
+
+    def _bind_data(self) -> None:
+        """Cache the views of data.qpos, qvel, ctrl (each access builds a new array).
+
+        MuJoCo writes them in place; a replaced ``self.data`` is noticed and re-read.
+        """
+        self._bound = self.data
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
 
     def _read_transmission(self) -> np.ndarray:
         moment = actuator_moments(self.model)
@@ -168,8 +188,10 @@ class HandSim:
 
     def state(self) -> HandState:
         """Current hand state (copies) in Pinocchio order."""
-        jm = self.joint_map
-        return HandState(self.data.qpos[jm.qpos_index].copy(), self.data.qvel[jm.dof_index].copy(), self.time)
+        if self.data is not self._bound:
+            self._bind_data()
+        qpos_index, dof_index = self._state_index
+        return _new_state(HandState, (self._qpos[qpos_index], self._qvel[dof_index], float(self.data.time)))
 
     # ------------------------------------------------------------------ actuation
     def ctrl_from_torque(self, tau: np.ndarray) -> np.ndarray:
@@ -189,20 +211,35 @@ class HandSim:
             InvalidStateError: a torque is non-finite or exceeds the actuator range
                 (saturation belongs to the controller's safety layer, never silent here).
         """
+        if self.data is not self._bound:
+            self._bind_data()
+        kern: Any = self._kernels
         if tau is not None:
-            tau = check_vector(tau, self.nv, "tau")
-            ctrl = self.ctrl_from_torque(tau)
-            if (ctrl < self._ctrl_lo).any() or (ctrl > self._ctrl_hi).any():
-                over = (ctrl < self._ctrl_lo) | (ctrl > self._ctrl_hi)
-                names = [self.model.actuator(int(i)).name for i in self._actuator_ids[over]]
-                raise InvalidStateError(f"actuator commands outside ctrlrange for {names}: saturate first")
-            self.data.ctrl[self._actuator_ids] = ctrl
+            if not (
+                self._fast_ctrl and type(tau) is _ND and tau.dtype is _F64 and tau.shape == self._shape
+            ) or kern.set_ctrl(tau, self._perm_ids, self._lo_hi, self._ctrl):
+                self._set_ctrl_numpy(tau)  # also the errors, with their messages
+        model, data = self.model, self.data
         for _ in range(nstep):
-            mujoco.mj_step(self.model, self.data)
-        qpos, qvel = self.data.qpos, self.data.qvel
+            mujoco.mj_step(model, data)
+        if kern is not None:
+            q, v = np.empty(self._nv), np.empty(self._nv)
+            if kern.read_state(self._qpos, self._qvel, self._state_index, q, v):
+                return _new_state(HandState, (q, v, data.time))
+        qpos, qvel = self._qpos, self._qvel
         if not (math.isfinite(float(qpos @ qpos)) and math.isfinite(float(qvel @ qvel))):
             raise InvalidStateError(f"simulation diverged at t={self.time:.4f} s (non-finite state)")
         return self.state()
+
+    def _set_ctrl_numpy(self, tau: npt.ArrayLike) -> None:
+        """Validate ``tau``, map it to actuator commands and write them (the reference path)."""
+        tau = check_vector(tau, self.nv, "tau")
+        ctrl = self.ctrl_from_torque(tau)
+        if (ctrl < self._ctrl_lo).any() or (ctrl > self._ctrl_hi).any():
+            over = (ctrl < self._ctrl_lo) | (ctrl > self._ctrl_hi)
+            names = [self.model.actuator(int(i)).name for i in self._actuator_ids[over]]
+            raise InvalidStateError(f"actuator commands outside ctrlrange for {names}: saturate first")
+        self._ctrl[self._actuator_ids] = ctrl
 
     def applied_joint_torque(self) -> np.ndarray:
         """Torque the actuators currently apply at each hand joint (nv,) [N m]."""

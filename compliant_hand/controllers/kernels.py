@@ -1,0 +1,394 @@
+"""numba kernels of the control step: the same numbers as the numpy reference, bit for bit.
+
+Each kernel mirrors one numpy implementation (the reference, which stays the definition):
+:meth:`TargetFilter._filter_numpy <compliant_hand.controllers.safety.TargetFilter>`,
+:meth:`SensorWatchdog._check_numpy <compliant_hand.controllers.watchdog.SensorWatchdog>`,
+the adaptation and gains of the adaptive controller and the torque law with saturation of
+:class:`~compliant_hand.controllers.controller.Controller`. Every elementwise operation is
+the same IEEE operation in the same order (no fast-math, no fused multiply-add), maxima and
+minima propagate NaN as ``np.maximum``/``np.minimum`` do, and the reductions (``ε·ε``,
+``εᵀMε``, ``θᵀg``) call ``np.dot``, which numba hands to the same BLAS routines numpy uses.
+tests/test_speed_paths.py checks both paths against each other over random sequences.
+
+State lives in the objects' preallocated buffers (row layouts: the ``*_ROWS`` constants of
+the owning modules); the kernels update them in place. Imported only when
+:func:`~compliant_hand.hand_model.jit.kernels_enabled`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from compliant_hand.controllers import layout as L
+
+
+@njit(inline="always")
+def _max(a, b):  # np.maximum: NaN if either is NaN
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a >= b else b
+
+
+@njit(inline="always")
+def _min(a, b):  # np.minimum
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a <= b else b
+
+
+@njit(inline="always")
+def _clamp(x, lo, hi):  # np.minimum(np.maximum(x, lo), hi) for bounds that are never NaN
+    x = lo if x < lo else x
+    return hi if x > hi else x
+
+
+@njit(cache=True, nogil=True)
+def filter_into(raw, dt, fresh, buf, fs, st, out):
+    """TargetFilter step (``fresh``: -1 = decide by comparison, 0 = not fresh, 1 = fresh)."""
+    nv = raw.shape[0]
+    lo, hi, valid, target, last = buf[L.F_LO], buf[L.F_HI], buf[L.F_VALID], buf[L.F_TARGET], buf[L.F_RAW]
+    st[L.C_STEPS] += 1
+    nfin = 0
+    for i in range(nv):
+        if math.isfinite(raw[i]):
+            nfin += 1
+    all_finite = nfin == nv
+    if st[L.ST_HAVE_VALID] == 0:
+        for i in range(nv):
+            mid = 0.5 * (lo[i] + hi[i])
+            valid[i] = _min(_max(mid if math.isfinite(mid) else 0.0, lo[i]), hi[i])
+        st[L.ST_HAVE_VALID] = 1
+        st[L.ST_HAVE_TARGET] = 0
+    if not all_finite:
+        st[L.C_NONFINITE] += nv - nfin
+    nclip = 0
+    for i in range(nv):
+        x = raw[i] if math.isfinite(raw[i]) else valid[i]
+        c = _min(_max(x, lo[i]), hi[i])
+        if c != x:
+            nclip += 1
+        valid[i] = c
+    st[L.C_CLIPPED] += nclip
+    if fresh < 0:
+        is_fresh = all_finite
+        if all_finite and st[L.ST_HAVE_RAW] == 1:
+            is_fresh = False
+            for i in range(nv):
+                if raw[i] != last[i]:
+                    is_fresh = True
+                    break
+    else:
+        is_fresh = fresh == 1
+    if all_finite:
+        last[:] = raw
+        st[L.ST_HAVE_RAW] = 1
+    if is_fresh:
+        fs[L.FS_SINCE] = 0.0
+        st[L.ST_STALE] = 0
+    else:
+        fs[L.FS_SINCE] += dt
+        if st[L.ST_HAS_STALE] == 1 and fs[L.FS_SINCE] >= fs[L.FS_STALE_AFTER]:
+            if st[L.ST_STALE] == 0:
+                st[L.C_STALE_EVENTS] += 1
+            st[L.ST_STALE] = 1
+    if st[L.ST_STALE] == 1:
+        st[L.C_STALE_STEPS] += 1
+    if st[L.ST_HAVE_TARGET] == 0 or st[L.ST_RATE_LIMITED] == 0:
+        out[:] = valid
+    else:
+        step = buf[L.F_STEP]
+        if dt != fs[L.FS_STEP_DT]:
+            vmax = buf[L.F_VMAX]
+            for i in range(nv):
+                step[i] = vmax[i] * dt
+            fs[L.FS_STEP_DT] = dt
+        nrate = 0
+        for i in range(nv):
+            o = _min(_max(valid[i], target[i] - step[i]), target[i] + step[i])
+            if o != valid[i]:
+                nrate += 1
+            out[i] = o
+        st[L.C_RATE] += nrate
+    target[:] = out
+    st[L.ST_HAVE_TARGET] = 1
+
+
+@njit(cache=True, nogil=True)
+def control_errors(raw, dt, fresh, buf, fs, st, q, e_dot, pi, M, out):
+    """Filter into out[O_TARGET], then ``e = q − q_target`` (out[O_E]) and ``ε = ė + π e``; J_e."""
+    filter_into(raw, dt, fresh, buf, fs, st, out[L.O_TARGET])
+    target, e, eps = out[L.O_TARGET], out[L.O_E], out[L.O_EPS]
+    for i in range(q.shape[0]):
+        e[i] = q[i] - target[i]
+        eps[i] = e_dot[i] + pi[i] * e[i]
+    return 0.5 * np.dot(np.dot(eps, M), eps)
+
+
+@njit(cache=True, nogil=True)
+def watchdog_check(q, dt, tau, have_tau, buf, flags, fs, st):
+    """SensorWatchdog.check (``flags`` rows: frozen, flagged)."""
+    nv = q.shape[0]
+    prev = buf[L.W_PREV]
+    if st[L.WS_HAVE_PREV] == 0:
+        prev[:] = q
+        st[L.WS_HAVE_PREV] = 1
+        return
+    frozen, flagged = flags[0], flags[1]
+    still, hold, scale = buf[L.W_STILL], buf[L.W_HOLD], buf[L.W_SCALE]
+    if dt != fs[L.WF_DT]:
+        vlim, jump = buf[L.W_VLIM], buf[L.W_JUMP]
+        for i in range(nv):
+            jump[i] = vlim[i] * dt + fs[L.WF_MARGIN]
+        fs[L.WF_DT] = dt
+    jump = buf[L.W_JUMP]
+    moved = np.empty(nv, dtype=np.bool_)
+    njump = 0
+    for i in range(nv):
+        step = abs(q[i] - prev[i])
+        prev[i] = q[i]
+        if step > jump[i]:
+            njump += 1
+            hold[i] = fs[L.WF_HOLD_TIME]
+        moved[i] = step > fs[L.WF_NOISE]
+    if njump:
+        st[L.WS_JUMPS] += njump
+        st[L.WS_ACTIVE] = 1
+    if have_tau:
+        thr = buf[L.W_THR]
+        pushed = np.empty(nv, dtype=np.bool_)
+        npushed = 0
+        for i in range(nv):
+            pushed[i] = abs(tau[i]) >= thr[i] and not moved[i]
+            if pushed[i]:
+                npushed += 1
+        if st[L.WS_TIMING] == 1 or npushed:
+            for i in range(nv):
+                still[i] = still[i] + dt if pushed[i] else 0.0
+            st[L.WS_TIMING] = 1 if npushed else 0
+            nnew = 0
+            for i in range(nv):
+                if still[i] >= fs[L.WF_FROZEN_TIME] and not frozen[i]:
+                    nnew += 1
+                    frozen[i] = True
+            if nnew:
+                st[L.WS_FROZEN] += nnew
+                st[L.WS_ACTIVE] = 1
+    if st[L.WS_ACTIVE] == 0:
+        return
+    rate = (1.0 - fs[L.WF_FLOOR]) * dt / fs[L.WF_RAMP]
+    nflag = 0
+    below = False
+    for i in range(nv):
+        frozen[i] = frozen[i] and not moved[i]
+        hold[i] = _max(hold[i] - dt, 0.0)
+        flagged[i] = frozen[i] or hold[i] > 0
+        if flagged[i]:
+            nflag += 1
+            scale[i] = _max(scale[i] - rate, fs[L.WF_FLOOR])
+        else:
+            scale[i] = _min(scale[i] + rate, 1.0)
+        if scale[i] < 1.0:
+            below = True
+    st[L.WS_FLAGGED] += nflag
+    st[L.WS_ACTIVE] = 1 if (nflag or below) else 0
+
+
+@njit(inline="always")
+def _torque(tau_m, K, D, ff, e, e_dot, cbuf, cst, out, sat):
+    """τ = τ_model − v − K e − K_d ė into out[O_TAU], saturated; False (nothing counted) if non-finite."""
+    nv = e.shape[0]
+    tau, raw = out[L.O_TAU], out[L.O_RAW]
+    for i in range(nv):
+        r = tau_m[i] - ff[i]
+        r = r - K[i] * e[i]
+        raw[i] = r - D[i] * e_dot[i]
+    for i in range(nv):
+        if not math.isfinite(raw[i]):
+            cst[L.CS_STATUS] = 1
+            return False
+    effort, neg, last = cbuf[L.CB_EFFORT], cbuf[L.CB_NEG], cbuf[L.CB_LAST]
+    nsat = 0
+    for i in range(nv):
+        t = _max(_min(raw[i], effort[i]), neg[i])
+        tau[i] = t
+        last[i] = t
+        sat[i] = t != raw[i]
+        if sat[i]:
+            nsat += 1
+    cst[L.CS_HAVE_TAU] = 1
+    cst[L.CS_STEPS] += 1
+    cst[L.CS_STATUS] = 0
+    if nsat:
+        cst[L.CS_SAT] += nsat
+        cst[L.CS_SAT_STEPS] += 1
+    return True
+
+
+@njit(cache=True, nogil=True)
+def constant_law(tau_m, gains, e, e_dot, wd_scale, wd_active, cbuf, cst, out, sat):
+    """Constant gains (rows K_s, K_d, v), scaled into out[O_K..O_FF] while the watchdog is active."""
+    if wd_active:
+        for r in range(3):
+            row = out[L.O_K + r]
+            for i in range(e.shape[0]):
+                row[i] = gains[r, i] * wd_scale[i]
+        return _torque(tau_m, out[L.O_K], out[L.O_D], out[L.O_FF], e, e_dot, cbuf, cst, out, sat)
+    return _torque(tau_m, gains[0], gains[1], gains[2], e, e_dot, cbuf, cst, out, sat)
+
+
+# fmt: off
+@njit(cache=True, nogil=True)
+def adaptive_law(tau_m, e, e_dot, eps, dt, M, g, TH, pj, afs, aflags, stale, wd_scale, wd_flagged,
+                 wd_active, cbuf, cst, out, sat):
+    """AdaptiveImpedanceController.advance + gains (+ watchdog scale), then the torque (TH: θ-δ, bounds)."""
+    # fmt: on
+    delta = TH[0]
+    nv, nb = delta.shape[1], delta.shape[2]
+    frozen = False
+    if wd_active:
+        for i in range(nv):
+            if wd_flagged[i]:
+                frozen = True
+                break
+    ramp = aflags[L.AG_HAS_RAMP] == 1
+    if not (ramp and stale):
+        inertia = aflags[L.AG_INERTIA] == 1
+        rpm, rdt = pj[L.P_RATES_PER_M], pj[L.P_RATES_DT]
+        if not inertia and afs[L.AF_CACHED_DT] != dt:
+            rates = pj[L.P_RATES]
+            for r in range(3):
+                for i in range(nv):
+                    rdt[r, i] = rates[r, i] * dt
+            afs[L.AF_CACHED_DT] = dt
+        forget = aflags[L.AG_FORGETTING] == 1
+        factor = 1.0
+        if forget:
+            gamma = afs[L.AF_A] / (1.0 + afs[L.AF_B] * np.dot(eps, eps))
+            factor = 1.0 - dt * gamma
+        bounds = aflags[L.AG_BOUNDS] == 1
+        dlo, dhi = TH[1], TH[2]
+        for r in range(3):
+            for i in range(nv):
+                if frozen and wd_flagged[i]:
+                    continue
+                d = (e[i] if r == 0 else e_dot[i] if r == 1 else 1.0) * eps[i]  # rows of (e, ė, 1)·ε
+                if inertia:
+                    d *= rpm[r, i] * M[i, i]
+                    d *= dt
+                else:
+                    d *= rdt[r, i]
+                w, lo, hi = delta[r, i], dlo[r, i], dhi[r, i]
+                if forget and bounds:  # the bounds are never NaN (layout: lo − base, hi − base)
+                    for n in range(nb):
+                        w[n] = _clamp(w[n] * factor + d * g[n], lo[n], hi[n])
+                elif forget:
+                    for n in range(nb):
+                        w[n] = w[n] * factor + d * g[n]
+                elif bounds:
+                    for n in range(nb):
+                        w[n] = _clamp(w[n] + d * g[n], lo[n], hi[n])
+                else:
+                    for n in range(nb):
+                        w[n] = w[n] + d * g[n]
+    if ramp:
+        rate = (1.0 - afs[L.AF_FLOOR]) * dt / afs[L.AF_RAMP]
+        if stale:
+            afs[L.AF_SCALE] = max(afs[L.AF_SCALE] - rate, afs[L.AF_FLOOR])
+        else:
+            afs[L.AF_SCALE] = min(afs[L.AF_SCALE] + rate, 1.0)
+    base, lo, hi = pj[L.P_BASE], pj[L.P_LO], pj[L.P_HI]
+    scale = afs[L.AF_SCALE]
+    bounded = aflags[L.AG_BOUNDS] == 1
+    for r in range(3):
+        prof = np.dot(delta[r], g)  # one gemv per profile, as numpy's stacked matmul
+        row = out[L.O_K + r]
+        for i in range(nv):
+            x = prof[i] + base[r, i]
+            if bounded:
+                x = _clamp(x, lo[r, i], hi[r, i])
+            if r < 2 and scale != 1.0:
+                x *= scale
+            if wd_active:
+                x = x * wd_scale[i]
+            row[i] = x
+    return _torque(tau_m, out[L.O_K], out[L.O_D], out[L.O_FF], e, e_dot, cbuf, cst, out, sat)
+
+
+@njit(inline="always")
+def _parts(R, S, I):  # noqa: E741 - the packed arrays (layout.R_*, S_*, I_*) as the components' views
+    flt = (R[L.R_FILTER[0] : L.R_FILTER[1]], S[L.S_FILTER[0] : L.S_FILTER[1]])
+    flt = flt + (I[L.I_FILTER[0] : L.I_FILTER[1]],)
+    wd = (R[L.R_WATCHDOG[0] : L.R_WATCHDOG[1]], S[L.S_WATCHDOG[0] : L.S_WATCHDOG[1]])
+    return flt, wd, I[L.I_WATCHDOG[0] : L.I_WATCHDOG[1]], R[L.R_CONTROL[0] : L.R_CONTROL[1]]
+
+
+@njit(inline="always")
+def _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, has_wd):  # noqa: E741
+    """Filter, e, ε, J_e, the model term (copied from ``gsrc``) and the watchdog; (J_e, active)."""
+    (fbuf, ffs, fst), (wbuf, wfs), wst, cbuf = _parts(R, S, I)
+    cost = control_errors(raw, dt, fresh, fbuf, ffs, fst, q, e_dot, R[L.R_PI], M, out)
+    out[L.O_TAU_M, :] = gsrc
+    if not has_wd:
+        return cost, False
+    have_tau = I[L.I_CONTROL[0] + L.CS_HAVE_TAU] == 1
+    watchdog_check(q, dt, cbuf[L.CB_LAST], have_tau, wbuf, B, wfs, wst)
+    return cost, wst[L.WS_ACTIVE] == 1
+
+
+@njit(cache=True, nogil=True)
+def adaptive_step(raw, dt, fresh, q, e_dot, M, gsrc, g, R, S, I, B, TH, out, sat, has_wd):  # noqa: E741
+    """One whole step of the adaptive controller with a built-in τ_model (``gsrc``: g(q) or 0); J_e."""
+    cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, has_wd)
+    pj = R[L.R_ADAPTIVE[0] : L.R_ADAPTIVE[1]].reshape((L.ADAPTIVE_BLOCKS, 3, q.shape[0]))
+    afs, aflags = S[L.S_ADAPTIVE[0] : L.S_ADAPTIVE[1]], I[L.I_ADAPTIVE[0] : L.I_ADAPTIVE[1]]
+    stale = I[L.I_FILTER[0] + L.ST_STALE] == 1
+    scale, cbuf = R[L.R_WATCHDOG[0] + L.W_SCALE], R[L.R_CONTROL[0] : L.R_CONTROL[1]]
+    cst = I[L.I_CONTROL[0] : L.I_CONTROL[1]]
+    adaptive_law(out[L.O_TAU_M], out[L.O_E], e_dot, out[L.O_EPS], dt, M, g, TH, pj, afs, aflags, stale,
+                 scale, B[1], active, cbuf, cst, out, sat)  # fmt: skip
+    return cost
+
+
+@njit(cache=True, nogil=True)
+def constant_step(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, sat, has_wd):  # noqa: E741
+    """One whole step of a constant-gain controller (gains in R[R_GAINS]) with a built-in τ_model; J_e."""
+    cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, has_wd)
+    gains, scale = R[L.R_GAINS[0] : L.R_GAINS[1]], R[L.R_WATCHDOG[0] + L.W_SCALE]
+    cbuf, cst = R[L.R_CONTROL[0] : L.R_CONTROL[1]], I[L.I_CONTROL[0] : L.I_CONTROL[1]]
+    constant_law(out[L.O_TAU_M], gains, out[L.O_E], e_dot, scale, active, cbuf, cst, out, sat)
+    return cost
+
+
+@njit(cache=True, nogil=True)
+def basis_block(s, t, factor, dt, centres, neg_half_h, s_out, t_out, d_out):
+    """Phases ``s_k = s_{k-1}·factor`` and times, and ``−½h(s_k − c)²`` per row (exp is numpy's)."""
+    for k in range(s_out.shape[0]):
+        s = s * factor
+        t = t + dt
+        s_out[k] = s
+        t_out[k] = t
+        for n in range(centres.shape[0]):
+            d = s - centres[n]
+            d = d * d
+            d_out[k, n] = d * neg_half_h[n]
+
+
+@njit(cache=True, nogil=True)
+def basis_normalise(w, ones, g_prev, g_out):
+    """``g_k = w_k / (w_k·1)``, or ``g_{k−1}`` where every Gaussian underflowed."""
+    prev = g_prev
+    for k in range(w.shape[0]):
+        total = np.dot(w[k], ones)
+        if total > 0.0:
+            for n in range(w.shape[1]):
+                g_out[k, n] = w[k, n] / total
+        else:
+            g_out[k, :] = prev
+        prev = g_out[k]
