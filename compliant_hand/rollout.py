@@ -92,7 +92,6 @@ class EpisodeRecorder:
         self.contact_forces = ContactForceLog(
             task.contact_readout, task.body_region, task.is_object, n_reg, dt, steps
         )
-        self._current = np.zeros((2, n_reg))
 
     @property
     def logs(self) -> dict[str, np.ndarray]:
@@ -116,11 +115,11 @@ class EpisodeRecorder:
 
     def add_step(self) -> None:
         """Account this step's hand-contact normal forces, read from the plant (no records built)."""
-        self._current = self.contact_forces.add_step()
+        self.contact_forces.add_step()
 
     def add_contacts(self, contacts: Sequence[Contact], t: float | None = None) -> None:
         """Account the normal forces of this step's hand contacts (by region, object vs scenery)."""
-        self._current = self.contact_forces.add_contacts(contacts, t)
+        self.contact_forces.add_contacts(contacts, t)
 
     def sample(self, t: float, q: np.ndarray, v: np.ndarray, out: Any, contacts: Sequence[Contact]) -> None:
         """Log one sample: the state, the controller output, objects, task joint, contacts."""
@@ -142,8 +141,8 @@ class EpisodeRecorder:
             out.cost,
             None,  # objects: written in place below
             float(data.qpos[self._joint_adr]) if self.joint else 0.0,
-            self._current[0],
-            self._current[1],
+            self.contact_forces.current[0],
+            self.contact_forces.current[1],
         )
         for grow, value in zip(log.values(), values, strict=True):
             buf = grow.room()
@@ -381,6 +380,7 @@ def run_episode(
     q_des = task.q0.copy()
     state = sim.state()
     contacts: list[Contact] = []
+    add_step = recorder.contact_forces.add_step  # (EpisodeRecorder.add_step, one call less)
     interrupted = False
     steps = 0
     try:
@@ -403,7 +403,7 @@ def run_episode(
                 tau = hook.actuate(t, tau)
             next_state = sim.step(tau)
             steps = k + 1
-            recorder.add_step()  # every step: the contacts' normal forces (force metrics)
+            add_step()  # every step: the contacts' normal forces (force metrics)
             if k % log_every == 0:  # the full contact records at the log rate
                 contacts = task.hand_object_contacts()
                 sent = out._replace(tau=tau)

@@ -263,3 +263,29 @@ def test_contact_readout_equals_the_contact_records(monkeypatch, mode):
 
     run_episode(task, make_controller("adaptive", task.hand), seed=0, duration=2.5, on_step=check)
     assert max(seen) >= 2  # the hand touched the ball
+
+
+def test_compare_runs_the_longest_episodes_first(tmp_path, monkeypatch):
+    from compliant_hand.campaigns import compare as campaign
+    from compliant_hand.scenarios import load_scenario
+
+    seen = []
+
+    def fake_execute(fn, payload, **kw):
+        seen.extend(job[:3] for job in payload)
+        return []
+
+    monkeypatch.setattr(campaign, "execute", fake_execute)
+    tasks = ["touch_mouse", "grasp_ball", "open_door"]  # 5 s, 6 s, 5 s
+    grid = campaign.run_trials(tasks, ["adaptive", "fixed"], 2, tmp_path, progress=False)
+    durations = [load_scenario(t).duration for t, _, _ in seen]
+    assert durations == sorted(durations, reverse=True) and len(seen) == len(grid) == 12
+    assert [e for e in seen if e[0] == "touch_mouse"] == [e for e in grid if e[0] == "touch_mouse"]
+
+
+def test_progress_bar_shows_episodes_per_second(capsys):
+    from compliant_hand.executors import execute
+
+    execute(abs, [-1, -2, -3], executor="serial", progress=True)
+    bar = capsys.readouterr().err.replace("\r", "\n").splitlines()[-1]
+    assert "ep/s" in bar and "3/3" in bar and "s/ep" not in bar

@@ -43,6 +43,10 @@ class CompiledStep:
     _builtin_term: bool
     _none: np.ndarray
     _constant_gains: Any
+    _step_kernel: Any
+    _has_wd: bool
+    basis: Any
+    _TH: np.ndarray
     _nonfinite: Callable[[np.ndarray], None]
 
     def _pack(self) -> None:
@@ -130,11 +134,17 @@ class CompiledStep:
         """The whole step with a built-in model term, compiled (filter ... saturation)."""
         g = self.basis.step(dt)
         out, sat = np.empty(self._out_shape), np.empty(self.nv, dtype=bool)
-        cost = self._kernels.adaptive_step(
-            raw, dt, code, q, e_dot, M, self._term_source(), g, self._R, self._S, self._I, self._B,
-            self._TH, out, sat, self.watchdog is not None,
+        grav = self._gravity_term
+        cost = self._step_kernel(
+            raw, dt, code, q, e_dot, M, self.hand._gv if grav else self._none, g, self._R, self._S, self._I,
+            self._B, self._TH, out, sat, self._has_wd,
         )  # fmt: skip
-        return self._output(out, sat, cost)
+        if self._cst[_STATUS]:
+            self._nonfinite(self.hand.q)
+        tau_m = out[_TAU_M] if grav else self._none
+        return _new_output(
+            ControlOutput, (out[_TAU], out[_K], out[_D], out[_FF], cost, tau_m, out[_TARGET], sat, out[_RAW])
+        )
 
     def _enable_adaptive_fast(self, owner: Any) -> None:
         """Use the compiled adaptive law when kernels run and ``owner``'s hooks are not overridden."""
@@ -143,3 +153,4 @@ class CompiledStep:
             self._fast = self._adaptive_fast
             if self._builtin_term:
                 self._fused = self._adaptive_fused
+                self._step_kernel, self._has_wd = self._kernels.adaptive_step, self.watchdog is not None

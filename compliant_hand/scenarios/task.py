@@ -133,7 +133,8 @@ class Task:
         self._down = down / np.linalg.norm(down) if np.linalg.norm(down) > 0 else np.array([0, 0, -1.0])
 
         self._done_events: set[int] = set()
-        self._settled: set[int] = set()  # lowered supports at their end pose
+        self._settled: set[int] = set()  # finished events: supports lowered or removed
+        self._quiet = False  # every event finished and every seal broken
         self.broken_seals: dict[str, float] = {}
         self.reset()
         jm = self.sim.joint_map
@@ -251,8 +252,9 @@ class Task:
         model.geom_rgba[:] = self._rgba0
         self._done_events = set()
         self._settled = set()
-        self.broken_seals = {}
         self.sim.reset(self.q0)  # mj_resetData: mocap bodies home, every equality active again
+        self._quiet = self._finished()
+        self.broken_seals = {}
 
     def apply_events(self, t: float) -> list[str]:
         """Advance the scripted events and the seals to time ``t``; return what started or broke now.
@@ -263,10 +265,12 @@ class Task:
         equality is deactivated for the rest of the episode) when the torque its
         constraint carried in the last step exceeds its breakaway torque.
         """
+        if self._quiet:  # every event finished, no seal left: nothing can happen any more
+            return []
         fired = []
         model, data = self.sim.model, self.sim.data
         for k, event in enumerate(self.spec.events):
-            if t < event.t or k in self._settled:  # a settled support: writing it again changes nothing
+            if t < event.t or k in self._settled:  # finished: running it again changes nothing
                 continue
             body = self._event_bodies[k]
             if event.action == "lower_support":
@@ -276,11 +280,14 @@ class Task:
                 data.mocap_pos[mocap] = model.body_pos[body] + self._down * event.distance * s
                 if x >= 1.0:  # s is 1 from now on (x only grows with t)
                     self._settled.add(k)
+                    self._quiet = self._finished()
             elif k not in self._done_events:
                 geoms = np.flatnonzero(model.geom_bodyid == body)
                 model.geom_contype[geoms] = 0
                 model.geom_conaffinity[geoms] = 0
                 model.geom_rgba[geoms, 3] = 0.15
+                self._settled.add(k)
+                self._quiet = self._finished()
             if k not in self._done_events:
                 self._done_events.add(k)
                 fired.append(event.body)
@@ -295,7 +302,15 @@ class Task:
                 data.eq_active[eq] = 0
                 self.broken_seals[seal.equality] = t
                 fired.append(seal.equality)
+                self._quiet = self._finished()
         return fired
+
+    def _finished(self) -> bool:
+        """Every event finished and every seal broken: :meth:`apply_events` has nothing left to do."""
+        data = self.sim.data
+        return len(self._settled) == len(self.spec.events) and not any(
+            data.eq_active[eq] for eq in self._seals
+        )
 
     def object_poses(self, out: np.ndarray | None = None) -> np.ndarray:
         """World position and quaternion (w, x, y, z) of each scenario object (n_obj, 7) (into ``out``)."""

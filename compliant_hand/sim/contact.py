@@ -180,6 +180,7 @@ class ContactForceLog:
         self._forces = GrowingArray((), 4 * steps + 64)
         self._region = GrowingArray((2, n_regions), steps)
         self._times: dict[int, float] = {}  # step -> time given to add_contacts
+        self.current = np.zeros((2, n_regions))  # the last step's row
 
     @property
     def forces(self) -> np.ndarray:
@@ -206,6 +207,7 @@ class ContactForceLog:
         buf = forces.room(self.readout.data.ncon)
         forces.n += self.readout.read(acc, buf[forces.n :])
         steps.n += 1
+        self.current = acc
         return acc
 
     def add_contacts(self, contacts, t: float | None = None) -> np.ndarray:
@@ -221,4 +223,5 @@ class ContactForceLog:
         if t is not None:
             self._times[k] = t
         self._region.n = k + 1
+        self.current = acc
         return acc
