@@ -225,10 +225,8 @@ def scene_mjcf(ep: Episode) -> str:
     Raises:
         ExportError: the scenario is not found, or its content hash differs from the episode's.
     """
-    import mujoco
-
     from compliant_hand.scenarios import make_task
-    from compliant_hand.sim.scene import build_hand_spec
+    from compliant_hand.sim.scene import build_scene_spec, quiet_empty_prefix
 
     meta = ep.log.meta
     try:
@@ -242,30 +240,13 @@ def scene_mjcf(ep: Episode) -> str:
             "rerun the episodes, or export with --no-scene"
         )
     hand, spec = task.hand, task.spec
-    hand_spec = build_hand_spec(hand, coupling=task.coupling, timestep=task.sim.timestep)
-    for name in spec.fixed_joints:
-        eq = hand_spec.add_equality(
-            type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=name
-        )
-        eq.name = f"fix_{name}"
-        eq.data[:5] = [float(task.q0[hand.joint_index(name)]), 0.0, 0.0, 0.0, 0.0]
-    scene = mujoco.MjSpec.from_string(spec.scene_xml())
-    scene.modelname = f"{hand.name}_scene"
-    scene.compiler.degree = False
-    scene.option.timestep = hand_spec.option.timestep
-    scene.option.integrator = hand_spec.option.integrator
-    scene.option.gravity = hand_spec.option.gravity
-    frame = scene.worldbody.add_frame()
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda msg: None)  # the empty-prefix notice: the XML round-trips here
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            scene.attach(hand_spec, frame=frame, prefix="")
-            scene.compile()
-            return scene.to_xml()
-    finally:
-        mujoco.set_mju_user_warning(previous)
+    fixed = {name: float(task.q0[hand.joint_index(name)]) for name in spec.fixed_joints}
+    scene = build_scene_spec(
+        hand, spec.scene_xml(), coupling=task.coupling, timestep=task.sim.timestep, fixed_joints=fixed
+    )
+    with quiet_empty_prefix(silence_all=True):  # the XML round-trips here
+        scene.compile()
+        return scene.to_xml()
 
 
 def require(module: str) -> Any:

@@ -36,8 +36,11 @@ URDF's motors (and ``coupling="j0"``).
 
 from __future__ import annotations
 
+import contextlib
 import re
+import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from pathlib import Path
 
 import mujoco
@@ -261,6 +264,65 @@ def build_hand_spec(
     return spec
 
 
+@contextlib.contextmanager
+def quiet_empty_prefix(silence_all: bool = False) -> Iterator[None]:
+    """Silence MuJoCo's notice that a hand attached with an empty prefix may not round-trip.
+
+    The empty prefix keeps the hand's joint names as they are. Other MuJoCo warnings are
+    printed, unless ``silence_all``.
+    """
+    previous = mujoco.get_mju_user_warning()
+    if silence_all:
+        mujoco.set_mju_user_warning(lambda msg: None)
+    else:
+        mujoco.set_mju_user_warning(
+            lambda msg: None if "empty prefix" in msg else print(f"MuJoCo warning: {msg}")
+        )
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def build_scene_spec(
+    hand: HandModel,
+    scene_xml: str | None = None,
+    *,
+    coupling: str = "none",
+    timestep: float = DEFAULT_TIMESTEP,
+    fixed_joints: dict[str, float] | None = None,
+    replace_actuators: str | None = None,
+) -> mujoco.MjSpec:
+    """The uncompiled spec :func:`build_scene` compiles (same arguments); e.g. to save it as MJCF."""
+    hand_spec = build_hand_spec(
+        hand, coupling=coupling, timestep=timestep, replace_actuators=replace_actuators
+    )
+    for name, value in (fixed_joints or {}).items():
+        hand.joint_index(name)  # raises UnknownNameError listing the joints
+        eq = hand_spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=name
+        )
+        eq.name = f"fix_{name}"
+        eq.data[:5] = [float(value), 0.0, 0.0, 0.0, 0.0]
+    if scene_xml is None:
+        return hand_spec
+    try:
+        scene = mujoco.MjSpec.from_string(scene_xml)
+    except ValueError as exc:
+        raise ModelLoadError(f"task scene MJCF is malformed: {exc}") from None
+    scene.modelname = f"{hand.name}_scene"
+    scene.compiler.degree = False
+    scene.option.timestep = hand_spec.option.timestep
+    scene.option.integrator = hand_spec.option.integrator
+    scene.option.gravity = hand_spec.option.gravity
+    frame = scene.worldbody.add_frame()
+    with quiet_empty_prefix():
+        scene.attach(hand_spec, frame=frame, prefix="")
+    return scene
+
+
 def build_scene(
     hand: HandModel,
     scene_xml: str | None = None,
@@ -286,43 +348,18 @@ def build_scene(
             controller's torque on them is simply resisted by the constraint.
         replace_actuators: see :func:`build_hand_spec`.
     """
-    hand_spec = build_hand_spec(
-        hand, coupling=coupling, timestep=timestep, replace_actuators=replace_actuators
+    spec = build_scene_spec(
+        hand,
+        scene_xml,
+        coupling=coupling,
+        timestep=timestep,
+        fixed_joints=fixed_joints,
+        replace_actuators=replace_actuators,
     )
-    for name, value in (fixed_joints or {}).items():
-        hand.joint_index(name)  # raises UnknownNameError listing the joints
-        eq = hand_spec.add_equality(
-            type=mujoco.mjtEq.mjEQ_JOINT, objtype=mujoco.mjtObj.mjOBJ_JOINT, name1=name
-        )
-        eq.name = f"fix_{name}"
-        eq.data[:5] = [float(value), 0.0, 0.0, 0.0, 0.0]
     if scene_xml is None:
-        return hand_spec.compile()
-    try:
-        scene = mujoco.MjSpec.from_string(scene_xml)
-    except ValueError as exc:
-        raise ModelLoadError(f"task scene MJCF is malformed: {exc}") from None
-    scene.modelname = f"{hand.name}_scene"
-    scene.compiler.degree = False
-    scene.option.timestep = hand_spec.option.timestep
-    scene.option.integrator = hand_spec.option.integrator
-    scene.option.gravity = hand_spec.option.gravity
-    frame = scene.worldbody.add_frame()
-    import warnings
-
-    # An empty prefix keeps the hand's joint names as they are; MuJoCo warns (in Python and
-    # from C) that such a model may not round-trip through XML, which we never do.
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(
-        lambda msg: None if "empty prefix" in msg else print(f"MuJoCo warning: {msg}")
-    )
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            scene.attach(hand_spec, frame=frame, prefix="")
-            try:
-                return scene.compile()
-            except ValueError as exc:
-                raise ModelLoadError(f"task scene does not compile with the hand: {exc}") from None
-    finally:
-        mujoco.set_mju_user_warning(previous)
+        return spec.compile()
+    with quiet_empty_prefix():
+        try:
+            return spec.compile()
+        except ValueError as exc:
+            raise ModelLoadError(f"task scene does not compile with the hand: {exc}") from None
