@@ -45,7 +45,7 @@ def _contact_work(task):
             out[0] = np.empty(2 * task.sim.data.ncon)
         readout.read(acc, out[0])
         if k % LOG_EVERY == 0:
-            task.hand_object_contacts()
+            task.contact_arrays()
 
     return work
 
@@ -120,7 +120,7 @@ def stage_profile(task, seed: int) -> None:
     readout = getattr(task, "contact_readout", None)
     if readout is not None:
         wrap(readout, "read", "contact forces, every step")
-    wrap(task, "hand_object_contacts", "contact records")
+    wrap(task, "contact_arrays", "contact records")
     for name in ("add_contacts", "sample", "arrays", "metrics", "meta"):
         wrap(rollout.EpisodeRecorder, name, f"recorder.{name}")
     from compliant_hand.targets import scripted

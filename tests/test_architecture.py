@@ -30,6 +30,7 @@ FLOORS = {
     "scenarios": 3,
     "vision": 3,
     "results": 4,
+    "recorder": 4,
     "targets": 4,
     "faults": 4,
     "rollout": 5,

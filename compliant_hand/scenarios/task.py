@@ -12,6 +12,8 @@ teleoperator's are.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -27,7 +29,7 @@ from compliant_hand.scenarios.demonstrator import (
 )
 from compliant_hand.scenarios.scenario import FINGERS, ScenarioError, ScenarioSpec
 from compliant_hand.sim import Contact, HandSim, build_scene
-from compliant_hand.sim.contact import ContactReadout
+from compliant_hand.sim.contact import ContactArrays, ContactReadout
 
 #: [m] smallest hand–scenery distance allowed along the reference (every 10 ms).
 PATH_MARGIN = 0.001
@@ -255,6 +257,7 @@ class Task:
         self.sim.reset(self.q0)  # mj_resetData: mocap bodies home, every equality active again
         self._quiet = self._finished()
         self.broken_seals = {}
+        self._wake_up()
 
     def apply_events(self, t: float) -> list[str]:
         """Advance the scripted events and the seals to time ``t``; return what started or broke now.
@@ -265,8 +268,8 @@ class Task:
         equality is deactivated for the rest of the episode) when the torque its
         constraint carried in the last step exceeds its breakaway torque.
         """
-        if self._quiet:  # every event finished, no seal left: nothing can happen any more
-            return []
+        if self._quiet or (t < self._wake and not self._live_seals):
+            return []  # every event finished and no seal left, or nothing starts before _wake
         fired = []
         model, data = self.sim.model, self.sim.data
         for k, event in enumerate(self.spec.events):
@@ -281,6 +284,7 @@ class Task:
                 if x >= 1.0:  # s is 1 from now on (x only grows with t)
                     self._settled.add(k)
                     self._quiet = self._finished()
+                    self._wake_up()
             elif k not in self._done_events:
                 geoms = np.flatnonzero(model.geom_bodyid == body)
                 model.geom_contype[geoms] = 0
@@ -288,6 +292,7 @@ class Task:
                 model.geom_rgba[geoms, 3] = 0.15
                 self._settled.add(k)
                 self._quiet = self._finished()
+                self._wake_up()
             if k not in self._done_events:
                 self._done_events.add(k)
                 fired.append(event.body)
@@ -303,7 +308,14 @@ class Task:
                 self.broken_seals[seal.equality] = t
                 fired.append(seal.equality)
                 self._quiet = self._finished()
+                self._wake_up()
         return fired
+
+    def _wake_up(self) -> None:
+        """The earliest start of an unfinished event (:meth:`apply_events` skips the steps before it)."""
+        starts = [e.t for k, e in enumerate(self.spec.events) if k not in self._settled]
+        self._wake = min(starts, default=math.inf)
+        self._live_seals = any(self.sim.data.eq_active[eq] for eq in self._seals)
 
     def _finished(self) -> bool:
         """Every event finished and every seal broken: :meth:`apply_events` has nothing left to do."""
@@ -340,19 +352,18 @@ class Task:
         is the force on body2 from the hand (world frame, from ``mj_contactForce``), so
         ``-force`` acts on the hand; ``normal`` points from the hand into the other body.
         """
-        found = self.contact_readout.records()  # selection and mj_contactForce's (normal, tangents)
-        if found is None:
+        return self.contacts_from(self.contact_arrays())
+
+    def contact_arrays(self) -> ContactArrays | None:
+        """The hand contacts of :meth:`hand_object_contacts` as arrays (None without any)."""
+        return self.contact_readout.arrays()
+
+    def contacts_from(self, arrays: ContactArrays | None) -> list[Contact]:
+        """The :class:`Contact` records of :meth:`contact_arrays`' result (names looked up)."""
+        if arrays is None:
             return []
-        selected, ints, hand_first, local = found
-        contact = self.sim.data.contact
-        frames = contact.frame[selected].reshape(-1, 3, 3)  # rows: normal, tangents (world)
-        world = np.einsum("kji,kj->ki", frames, local)  # force on geom2 from geom1
-        sign = np.where(hand_first, 1.0, -1.0)[:, None]
-        force = world * sign  # on the other body, from the hand
-        normal = frames[:, 0, :] * sign
-        hand_body, other, hand_geom, other_geom = ints.T.tolist()
-        positions = contact.pos[selected]
         bn, gn = self._body_names, self._geom_names
+        hand_body, other, hand_geom, other_geom = (a.tolist() for a in arrays[:4])
         return [
             Contact(bn[h], bn[o], gn[hg], gn[og], p, n, f, fn, h, o)
             for h, o, hg, og, p, n, f, fn in zip(
@@ -360,10 +371,10 @@ class Task:
                 other,
                 hand_geom,
                 other_geom,
-                positions,
-                normal,
-                force,
-                local[:, 0].tolist(),
+                arrays.position,
+                arrays.normal,
+                arrays.force,
+                arrays.normal_force.tolist(),
                 strict=True,
             )
         ]

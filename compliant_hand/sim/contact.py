@@ -39,6 +39,38 @@ class Contact(NamedTuple):
     body2_id: int = -1
 
 
+class ContactArrays(NamedTuple):
+    """The hand contacts of one step as arrays, one row per contact (what :class:`Contact` records hold).
+
+    ``hand_body``/``other_body`` are MuJoCo body ids (the hand link, what it touches),
+    ``hand_geom``/``other_geom`` geom ids; ``position`` (n, 3) [m], ``normal`` (n, 3) (from the
+    hand into the other body) and ``force`` (n, 3) [N] (on the other body from the hand) are in
+    the world frame; ``normal_force`` (n,) [N].
+    """
+
+    hand_body: np.ndarray
+    other_body: np.ndarray
+    hand_geom: np.ndarray
+    other_geom: np.ndarray
+    position: np.ndarray
+    normal: np.ndarray
+    force: np.ndarray
+    normal_force: np.ndarray
+
+    @classmethod
+    def from_contacts(cls, contacts) -> ContactArrays | None:
+        """The arrays of a sequence of :class:`Contact` records (None for an empty one)."""
+        if not contacts:
+            return None
+        ids = np.array([(c.body1_id, c.body2_id) for c in contacts], dtype=np.int64)
+        vectors = np.array([(c.position, c.normal, c.force) for c in contacts], dtype=float)
+        return cls(
+            ids[:, 0], ids[:, 1], np.full(len(ids), -1), np.full(len(ids), -1),
+            vectors[:, 0], vectors[:, 1], vectors[:, 2],
+            np.array([c.normal_force for c in contacts], dtype=float),
+        )  # fmt: skip
+
+
 class ContactReadout:
     """Per-step normal forces of the hand's contacts, without building :class:`Contact` records.
 
@@ -58,7 +90,7 @@ class ContactReadout:
     def __init__(self, model, data, is_hand_body: np.ndarray, region: np.ndarray, is_object: np.ndarray):
         import mujoco
 
-        from compliant_hand.hand_model.jit import load_kernels
+        from compliant_hand.hand_model.jit import compiled_entry, load_kernels
 
         self.model, self.data = model, data
         self._is_hand = np.ascontiguousarray(is_hand_body, dtype=np.bool_)
@@ -68,6 +100,19 @@ class ContactReadout:
         self._kernels = load_kernels("compliant_hand.sim.kernels")
         body = np.asarray(model.geom_bodyid, dtype=np.int64)  # per geom: its body and that body's facts
         self._geom_info = np.stack([body, self._is_hand[body], self._region[body], self._is_object[body]])
+        kern = self._kernels
+        if kern is not None:  # entry points without numba's type dispatch (MuJoCo's views: any strides)
+            con, ints, f = data.contact, np.zeros((1, 4), dtype=np.int64), np.zeros((1, 3))
+            self._normal_forces = compiled_entry(
+                kern.hand_normal_forces, con.geom, con.efc_address, con.dim, data.efc_force, self._geom_info,
+                self._pyramidal, np.zeros((2, 1 + int(self._region.max(initial=0)))), np.zeros(1),
+                any_layout=(0, 1, 2, 3, 6, 7),
+            )  # fmt: skip
+            self._arrays = compiled_entry(
+                kern.hand_contact_arrays, con.geom, con.efc_address, con.dim, con.friction, con.frame,
+                con.pos, data.efc_force, self._geom_info, self._pyramidal, ints, f, f, f, f[0],
+                any_layout=(0, 1, 2, 3, 4, 5, 6),
+            )  # fmt: skip
 
     def read(self, acc: np.ndarray, out: np.ndarray) -> int:
         """This step's hand contacts: normal forces into ``out[:n]`` [N], added into ``acc``; returns n.
@@ -79,10 +124,51 @@ class ContactReadout:
             return 0
         con = data.contact
         if self._kernels is not None:
-            return self._kernels.hand_normal_forces(
+            return self._normal_forces(
                 con.geom, con.efc_address, con.dim, data.efc_force, self._geom_info, self._pyramidal, acc, out
             )
         return self._read_numpy(con, acc, out)
+
+    def arrays(self) -> ContactArrays | None:
+        """This step's hand contacts as :class:`ContactArrays` (None without any).
+
+        Forces as ``mj_contactForce`` gives them (normal, tangents), turned into the world
+        frame with the contact frame and signed so that they act on the other body.
+        """
+        data = self.data
+        ncon = data.ncon
+        if ncon == 0:
+            return None
+        if self._kernels is None:
+            return self._arrays_numpy()
+        con = data.contact
+        ints, vec = np.empty((ncon, 4), dtype=np.int64), np.empty((3, ncon, 3))
+        fn = np.empty(ncon)
+        n = self._arrays(
+            con.geom, con.efc_address, con.dim, con.friction, con.frame, con.pos, data.efc_force,
+            self._geom_info, self._pyramidal, ints, vec[0], vec[1], vec[2], fn,
+        )  # fmt: skip
+        if n == 0:
+            return None
+        i = ints[:n]
+        return ContactArrays(i[:, 0], i[:, 1], i[:, 2], i[:, 3], vec[0, :n], vec[1, :n], vec[2, :n], fn[:n])
+
+    def _arrays_numpy(self) -> ContactArrays | None:
+        """The reference of :meth:`arrays` (``mj_contactForce`` per contact, then the contact frames)."""
+        if self.data.ncon == 0:
+            return None
+        contact = self.data.contact
+        found = self._records_numpy(contact)
+        if found is None:
+            return None
+        selected, ints, hand_first, local = found
+        frames = contact.frame[selected].reshape(-1, 3, 3)  # rows: normal, tangents (world)
+        world = np.einsum("kji,kj->ki", frames, local)  # force on geom2 from geom1
+        sign = np.where(hand_first, 1.0, -1.0)[:, None]
+        return ContactArrays(
+            ints[:, 0], ints[:, 1], ints[:, 2], ints[:, 3],
+            contact.pos[selected], frames[:, 0, :] * sign, world * sign, local[:, 0],
+        )  # fmt: skip
 
     def records(self):
         """The hand contacts for :class:`Contact` records, or None without any.
@@ -203,10 +289,13 @@ class ContactForceLog:
     def add_step(self) -> np.ndarray:
         """Account this step from the plant; returns its (2, n_regions) row."""
         steps, forces = self._region, self._forces
-        acc = steps.room()[steps.n]
-        buf = forces.room(self.readout.data.ncon)
-        forces.n += self.readout.read(acc, buf[forces.n :])
-        steps.n += 1
+        k, n = steps.n, forces.n
+        acc = (steps.data if k < len(steps.data) else steps.room())[k]
+        ncon = self.readout.data.ncon
+        buf = forces.data if n + ncon <= len(forces.data) else forces.room(ncon)
+        if ncon:
+            forces.n = n + self.readout.read(acc, buf[n:])
+        steps.n = k + 1
         self.current = acc
         return acc
 

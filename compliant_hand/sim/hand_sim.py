@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from compliant_hand.exceptions import InvalidStateError, ModelLoadError
 from compliant_hand.hand_model import HandModel, check_vector
-from compliant_hand.hand_model.jit import load_kernels
+from compliant_hand.hand_model.jit import compiled_entry, load_kernels
 from compliant_hand.hand_model.mujoco_import import actuator_moments
 from compliant_hand.sim.actuators import (
     check_replacement,
@@ -144,6 +144,16 @@ class HandSim:
         self._state_index = np.stack([self.joint_map.qpos_index, self.joint_map.dof_index]).astype(np.int64)
         self._nv, self._shape = self.joint_map.nv, (self.joint_map.nv,)
         self._bind_data()
+        kern = self._kernels
+        if kern is not None:  # the kernels' entry points (numba's type dispatch skipped: fixed types)
+            q, ctrl = np.zeros(self._nv), self.data.ctrl
+            if self._fast_ctrl:  # τ from the caller: any strides
+                self._set_ctrl = compiled_entry(
+                    kern.set_ctrl, q, self._perm_ids, self._lo_hi, ctrl, any_layout=(0,)
+                )
+            self._read_state = compiled_entry(
+                kern.read_state, self.data.qpos, self.data.qvel, self._state_index, q, q
+            )
         self.reset()
 
     def _bind_data(self) -> None:
@@ -217,14 +227,14 @@ class HandSim:
         if tau is not None:
             if not (
                 self._fast_ctrl and type(tau) is _ND and tau.dtype is _F64 and tau.shape == self._shape
-            ) or kern.set_ctrl(tau, self._perm_ids, self._lo_hi, self._ctrl):
+            ) or self._set_ctrl(tau, self._perm_ids, self._lo_hi, self._ctrl):
                 self._set_ctrl_numpy(tau)  # also the errors, with their messages
         model, data = self.model, self.data
-        for _ in range(nstep):
-            mujoco.mj_step(model, data)
+        if nstep > 0:
+            mujoco.mj_step(model, data, nstep)
         if kern is not None:
             q, v = np.empty(self._nv), np.empty(self._nv)
-            if kern.read_state(self._qpos, self._qvel, self._state_index, q, v):
+            if self._read_state(self._qpos, self._qvel, self._state_index, q, v):
                 return _new_state(HandState, (q, v, data.time))
         qpos, qvel = self._qpos, self._qvel
         if not (math.isfinite(float(qpos @ qpos)) and math.isfinite(float(qvel @ qvel))):

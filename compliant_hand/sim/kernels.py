@@ -106,3 +106,46 @@ def hand_contact_records(
             ints[n, 0], ints[n, 1], ints[n, 2], ints[n, 3] = b2, b1, g2, g1
         n += 1
     return n
+
+
+@njit(cache=True, nogil=True)
+def hand_contact_arrays(geom, address, dim, friction, frame, pos, efc_force, geom_info, pyramidal, ints,
+                        position, normal, force, normal_force):  # fmt: skip
+    """ContactReadout.arrays: the hand contacts' ids, world position, normal and force on the other body.
+
+    The local force is what :func:`hand_contact_records` decodes (mj_contactForce's normal and
+    tangents); ``force = Σ_j frame_j · local_j`` (the contact frame's rows), then signed so it
+    acts on the other body, as the numpy reference's ``einsum`` computes it.
+    """
+    n = 0
+    body, is_hand = geom_info[0], geom_info[1]
+    for i in range(geom.shape[0]):
+        g1, g2 = geom[i, 0], geom[i, 1]
+        if is_hand[g1] == is_hand[g2] or address[i] < 0:
+            continue
+        adr, d = address[i], dim[i]
+        f0 = f1 = f2 = 0.0
+        if not pyramidal:
+            f0 = efc_force[adr]
+            if d > 1:
+                f1, f2 = efc_force[adr + 1], efc_force[adr + 2]
+        elif d == 1:
+            f0 = efc_force[adr]
+        else:
+            for k in range(2 * (d - 1)):
+                f0 += efc_force[adr + k]
+            f1 = (efc_force[adr] - efc_force[adr + 1]) * friction[i, 0]
+            f2 = (efc_force[adr + 2] - efc_force[adr + 3]) * friction[i, 1]
+        sign = 1.0 if is_hand[g1] else -1.0
+        hg, og = (g1, g2) if is_hand[g1] else (g2, g1)
+        ints[n, 0], ints[n, 1], ints[n, 2], ints[n, 3] = body[hg], body[og], hg, og
+        for c in range(3):
+            position[n, c] = pos[i, c]
+            normal[n, c] = frame[i, c] * sign
+            w = frame[i, c] * f0
+            w += frame[i, 3 + c] * f1
+            w += frame[i, 6 + c] * f2
+            force[n, c] = w * sign
+        normal_force[n] = f0
+        n += 1
+    return n

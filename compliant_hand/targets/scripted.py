@@ -9,6 +9,7 @@ scenario's ``teleop:`` block).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -43,14 +44,18 @@ class TeleopTargets:
         self._current = np.zeros(nv)
 
     def __call__(self, t: float) -> np.ndarray:
-        """Target at time ``t`` [s] (nv,) [rad]: the latest camera frame's perturbed reference."""
-        frame = int(np.floor(t * self.teleop.rate_hz + 1e-9))
+        """Target at time ``t`` [s] (nv,) [rad]: the latest camera frame's perturbed reference.
+
+        Read-only: the same array is returned until the next camera frame (a new one then).
+        """
+        frame = math.floor(t * self.teleop.rate_hz + 1e-9)
         if frame != self._frame:
             t_frame = frame / self.teleop.rate_hz
             noise = self._rng.normal(0.0, self.teleop.noise_std, self.bias.size) * self.mask
-            self._current = self.reference(max(0.0, t_frame - self.teleop.latency)) + self.bias + noise
-            self._frame = frame
-        return self._current.copy()
+            current = self.reference(max(0.0, t_frame - self.teleop.latency)) + self.bias + noise
+            current.setflags(write=False)
+            self._current, self._frame = current, frame
+        return self._current
 
 
 class ScriptedSource:

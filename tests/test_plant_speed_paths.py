@@ -1,0 +1,135 @@
+"""The plant side's fast paths: contact arrays, compiled entry points, the recorder's contact rows.
+
+The contact arrays kernel must give exactly what the numpy reference (``mj_contactForce``'s
+decoding, then ``einsum`` with the contact frames) gives, for pyramidal and elliptic cones;
+the entry points that skip numba's type dispatch must still refuse a wrong dtype and read
+strided arrays correctly; the recorder must log the same contact rows from arrays as from
+:class:`Contact` records.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from compliant_hand.controllers.registry import make_controller
+from compliant_hand.hand_model import HandModel, jit
+from compliant_hand.rollout import EpisodeRecorder
+from compliant_hand.scenarios import make_task
+from compliant_hand.sim import HandSim
+from compliant_hand.sim.contact import ContactArrays, ContactReadout
+
+numba = pytest.importorskip("numba", reason="the compiled kernels need the 'fast' extra (numba)")
+
+
+def _drive(task, steps: int, every: int):
+    """Run ``task`` with the adaptive controller on its reference; yield every ``every`` steps."""
+    ctrl = make_controller("adaptive", task.hand)
+    task.reset()
+    ctrl.reset(task.q0)
+    state = task.sim.state()
+    dt = task.sim.timestep
+    for k in range(steps):
+        task.apply_events(k * dt)
+        out = ctrl.compute(state.q, state.v, task.reference(k * dt), dt)
+        state = task.sim.step(out.tau)
+        if k % every == 0:
+            yield k, state, out
+
+
+@pytest.mark.parametrize("cone", ["pyramidal", "elliptic"])
+@pytest.mark.parametrize("task_name", ["grasp_cube", "turn_cap"])
+def test_contact_arrays_kernel_equals_numpy_reference(task_name, cone):
+    task = make_task(task_name)
+    model = task.sim.model
+    if cone == "elliptic":
+        model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    readout = ContactReadout(model, task.sim.data, task._is_hand_body, task.body_region, task.is_object)
+    assert readout._kernels is not None
+    compared = 0
+    for _, _, _ in _drive(task, 2500, 5):
+        fast, ref = readout.arrays(), readout._arrays_numpy()
+        if ref is None:
+            assert fast is None
+            continue
+        for name, a, b in zip(ContactArrays._fields, fast, ref, strict=True):
+            assert a.shape == b.shape and np.array_equal(a, b), name
+        compared += 1
+    assert compared > 100  # the fingers did touch something
+
+
+def test_contacts_built_from_arrays_are_the_records():
+    task = make_task("grasp_cube")
+    for _ in _drive(task, 1500, 500):
+        pass
+    contacts = task.hand_object_contacts()
+    arrays = task.contact_arrays()
+    assert contacts and len(contacts) == len(arrays.normal_force)
+    for c, h, o, p, n, f, fn in zip(
+        contacts, arrays.hand_body, arrays.other_body, arrays.position, arrays.normal, arrays.force,
+        arrays.normal_force, strict=True,
+    ):  # fmt: skip
+        assert (c.body1_id, c.body2_id) == (h, o) and c.normal_force == fn
+        assert np.array_equal(c.position, p) and np.array_equal(c.normal, n) and np.array_equal(c.force, f)
+        assert c.force @ c.normal == pytest.approx(fn, rel=1e-9, abs=1e-12)  # the normal part is fn
+
+
+def test_recorder_rows_from_arrays_equal_rows_from_records():
+    task = make_task("grasp_ball")
+    rows = {"arrays": EpisodeRecorder(task, 100), "records": EpisodeRecorder(task, 100)}
+    for k, state, out in _drive(task, 2000, 100):
+        rows["arrays"].sample(k * 1e-3, state.q, state.v, out, task.contact_arrays())
+        rows["records"].sample(k * 1e-3, state.q, state.v, out, task.hand_object_contacts())
+    a, b = rows["arrays"].arrays(), rows["records"].arrays()
+    assert len(a["contact_t"]) > 0
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+    # the object-frame position is R^T (p - o), as a hand computation of the last sample says
+    data = task.sim.data
+    rot, org = data.xmat[task.object_ids[0]].reshape(3, 3), data.xpos[task.object_ids[0]]
+    last = task.contact_arrays()
+    rec = EpisodeRecorder(task, 1)
+    rec.sample(0.0, state.q, state.v, out, last)
+    got = rec.arrays()["contact_pos_obj"]
+    np.testing.assert_allclose(got, [rot.T @ (p - org) for p in last.position], rtol=0, atol=1e-15)
+
+
+def test_compiled_entry_refuses_other_dtypes_and_reads_strided_arrays():
+    from compliant_hand.sim import kernels
+
+    hand = HandModel.shadow_hand()
+    sim = HandSim(hand)
+    assert sim._fast_ctrl
+    with pytest.raises(TypeError):
+        sim._set_ctrl(np.zeros(hand.nv, dtype=np.float32), sim._perm_ids, sim._lo_hi, sim._ctrl)
+    entry = jit.compiled_entry(
+        kernels.read_state, sim._qpos, sim._qvel, sim._state_index, np.zeros(3), np.zeros(3)
+    )
+    assert callable(entry)
+    # a strided torque (every other entry of a longer array) drives the plant like its copy
+    rng = np.random.default_rng(0)
+    wide = np.zeros(2 * hand.nv)
+    wide[::2] = rng.uniform(-0.5, 0.5, hand.nv) * hand.effort_limit
+    strided = wide[::2]
+    assert not strided.flags.c_contiguous
+    other = HandSim(hand)
+    for s in (sim, other):
+        s.reset(hand.neutral())
+    for _ in range(20):
+        a, b = sim.step(strided), other.step(strided.copy())
+        assert np.array_equal(a.q, b.q) and np.array_equal(a.v, b.v)
+        assert np.array_equal(sim.data.ctrl, other.data.ctrl)
+
+
+def test_nstep_steps_the_plant_n_times():
+    hand = HandModel.shadow_hand()
+    once, many = HandSim(hand), HandSim(hand)
+    for s in (once, many):
+        s.reset(hand.neutral())
+    tau = 0.1 * hand.effort_limit
+    for _ in range(3):
+        a = once.step(tau)
+    b = many.step(tau, nstep=3)
+    assert np.array_equal(a.q, b.q) and a.t == b.t == pytest.approx(3 * once.timestep)
+    assert many.step(tau, nstep=0).t == b.t  # no step
