@@ -6,12 +6,21 @@ noise hits both alike), and report the median per-call time over the batches. Th
 line is ``model_update_us=<float> bare_pinocchio_us=<float> ratio=<float>``.
 
 With ``--breakdown`` it also times the pieces of the wrapped path (input validation,
-CRBA, gravity, symmetrising and copying M) to show where the overhead goes.
+CRBA, gravity, symmetrising and copying M) to show where the overhead goes, and the two
+ways of forming ``M a + C(q, v) w`` (the Coriolis matrix and two products, as
+``tau_model="reference_dynamics"`` did; :meth:`HandModel.inertial_torque`'s two RNEA passes).
+
+Where the wrapped path's time goes beyond the two Pinocchio calls: two read-only copies
+of q and v (``np.frombuffer`` of their bytes), one finiteness test (``q·v``), and three
+Python method calls; M and g are not copied again (``mass_matrix()``/``gravity()``
+hand out the copies ``pin.crba``/``pin.computeGeneralizedGravity`` return anyway, which
+the bare loop throws away).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 import warnings
 
@@ -77,18 +86,31 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.breakdown:
         lower = np.tril_indices(hand.nv, -1)
+        fb, vdot, zero = np.frombuffer, np.vdot, np.zeros(hand.nv)
+        a, w = rng.normal(size=hand.nv), rng.normal(size=hand.nv)
+        M_fixed = data.M.copy()
+        sym_label = f"symmetrise M (needed: {hand._symmetrize})"
         pieces = {
             "check_vector(q)+check_vector(v)": lambda q, v: (
                 check_vector(q, hand.nv, "q"),
                 check_vector(v, hand.nv, "v"),
             ),
+            "read-only copies (frombuffer x2)": lambda q, v: (fb(q.tobytes()), fb(v.tobytes())),
+            "finiteness: isfinite(vdot(q, v))": lambda q, v: math.isfinite(vdot(q, v)),
             "pin.crba": lambda q, v: pin.crba(model, data, q),
             "pin.computeGeneralizedGravity": lambda q, v: pin.computeGeneralizedGravity(model, data, q),
-            "symmetrise M (fancy index)": lambda q, v: data.M.__setitem__(lower, data.M.T[lower]),
+            sym_label: lambda q, v: data.M.__setitem__(lower, data.M.T[lower]),
             "M.copy() + g.copy()": lambda q, v: (data.M.copy(), data.g.copy()),
             "HandModel.update only": lambda q, v: hand.update(q, v),
-            "mass_matrix() only": lambda q, v: hand.mass_matrix(),
-            "gravity() only": lambda q, v: hand.gravity(),
+            "mass_matrix() again (a copy)": lambda q, v: hand.mass_matrix(),
+            "gravity() again (a copy)": lambda q, v: hand.gravity(),
+            "M a + C w: coriolis + 2 products": lambda q, v: (
+                M_fixed @ a + pin.computeCoriolisMatrix(model, data, q, v) @ w
+            ),
+            "M a + C w: 2 RNEA (bare)": lambda q, v: (
+                pin.rnea(model, data, q, 0.5 * (v + w), a) - pin.rnea(model, data, q, 0.5 * (v - w), zero)
+            ),
+            "hand.inertial_torque(a, w)": lambda q, v: hand.inertial_torque(a, w),
         }
         for label, fn in pieces.items():
             print(f"  {label:<34} {_median_us(fn, states[:10_000]):7.2f} us")

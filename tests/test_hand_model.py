@@ -67,6 +67,35 @@ def test_coriolis_matrix_consistent_with_nle(hand, random_states):
         np.testing.assert_allclose(hand.coriolis() @ v + hand.gravity(), hand.nonlinear_effects(), atol=1e-12)
 
 
+def _max_rel_err(got, ref):
+    return float(np.abs(got - ref).max() / np.abs(ref).max())
+
+
+def test_coriolis_matrix_is_christoffel_consistent(hand, random_states):
+    """C(q, v) w == C(q, w) v: the polarization behind inertial_torque (a Pinocchio release
+    with another factorization of C fails here, and inertial_torque would be wrong)."""
+    data = hand.model.createData()
+    gen = np.random.default_rng(16)
+    for q, v in random_states(hand, N_ALGEBRA, seed=16):
+        w = gen.uniform(-3, 3, hand.nv)
+        Cv_w = pin.computeCoriolisMatrix(hand.model, data, q, v) @ w
+        Cw_v = pin.computeCoriolisMatrix(hand.model, data, q, w) @ v
+        assert _max_rel_err(Cw_v, Cv_w) < 1e-12
+
+
+def test_inertial_torque_equals_mass_and_coriolis_products(hand, random_states):
+    gen = np.random.default_rng(17)
+    data = hand.model.createData()
+    for q, v in random_states(hand, N_ALGEBRA, seed=17):
+        a, w = gen.uniform(-10, 10, hand.nv), gen.uniform(-3, 3, hand.nv)
+        hand.update(q, v)
+        expected = hand.mass_matrix() @ a + hand.coriolis() @ w
+        assert _max_rel_err(hand.inertial_torque(a, w), expected) < 1e-12
+        # w = v: inverse dynamics less gravity
+        expected = pin.rnea(hand.model, data, q, v, a) - hand.gravity()
+        assert _max_rel_err(hand.inertial_torque(a, v), expected) < 1e-12
+
+
 def test_update_defaults_to_zero_velocity(pendulum):
     q = np.array([0.3, -0.7])
     pendulum.update(q)

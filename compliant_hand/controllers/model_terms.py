@@ -96,17 +96,20 @@ class ReferenceDynamics:
 
     ``τ_model = M(q) q̈_r + C(q, q̇) q̇_r + g(q)`` with the reference velocity
     ``q̇_r = v_des − π e`` [rad/s] and acceleration ``q̈_r = a_des − π ė`` [rad/s²].
+    ``M q̈_r + C q̇_r`` comes from :meth:`HandModel.inertial_torque` (two RNEA passes, no
+    Coriolis matrix; equal to the matrix products to round-off).
     """
 
     name = "reference_dynamics"
 
     def __call__(self, hand, M, e, e_dot, v_des, a_des, pi) -> np.ndarray:
-        """``M q̈_r + C q̇_r + g`` (nv,) [N m]."""
+        """``M q̈_r + C q̇_r + g`` (nv,) [N m] (a new array)."""
         qr_dot = -pi * e if v_des is None else v_des - pi * e
-        qr_ddot = -pi * e_dot
-        if a_des is not None:
-            qr_ddot = qr_ddot + a_des
-        return M @ qr_ddot + hand.coriolis(copy=False) @ qr_dot + hand.gravity(copy=False)
+        qr_ddot = -pi * e_dot if a_des is None else a_des - pi * e_dot  # a − πė ≡ a + (−π)ė
+        # e, ė, π, a_des are validated finite (nv,) float64 arrays: the trusted entry.
+        tau = hand._inertial_torque(qr_ddot, qr_dot)
+        tau += hand.gravity(copy=False)
+        return tau
 
 
 class JointFriction:

@@ -4,7 +4,11 @@ A :class:`HandModel` wraps a fixed-base ``pinocchio.Model`` of a hand whose join
 one-DoF (revolute or prismatic, ``nq == nv``). :meth:`HandModel.update` runs the dynamics
 algorithms for one state; afterwards :meth:`mass_matrix`, :meth:`gravity`,
 :meth:`nonlinear_effects`, :meth:`coriolis` and :meth:`fingertip_positions` are cheap
-reads (the last three are computed on first use and cached until the next update).
+reads (the last three are computed on first use and cached until the next update), and
+:meth:`HandModel.inertial_torque` forms ``M a + C(q, v) w`` from two RNEA passes.
+
+The module is one idea, the class that owns a hand's Pinocchio ``Data`` (and its hot
+path written out inline), hence its length.
 
 Joint order is Pinocchio's order (the URDF's depth-first order, MuJoCo's order for
 :meth:`HandModel.from_mujoco`); every other module (controllers, MuJoCo plant, TeachNet)
@@ -43,7 +47,12 @@ from compliant_hand.hand_model.validation import check_state, check_vector
 
 STANDARD_GRAVITY = 9.81  # [m/s^2]
 _NLE, _CORIOLIS, _FK = 1, 2, 4  # HandModel._lazy bits
-_ND, _F64, _frombuffer = np.ndarray, np.dtype(np.float64), np.frombuffer
+_ND, _F64, _frombuffer, _isfinite = np.ndarray, np.dtype(np.float64), np.frombuffer, math.isfinite
+# np.vdot: the BLAS dot of ndarray.dot, but numpy does not test the floating-point flags
+# after it, so inf·0 in a finiteness test raises no "invalid value" warning (nor
+# FloatingPointError under np.errstate(all="raise")); tests/test_model_terms_speed.py checks.
+_vdot = np.vdot
+_crba, _gravity, _rnea = pin.crba, pin.computeGeneralizedGravity, pin.rnea
 
 __all__ = ["STANDARD_GRAVITY", "HandModel", "check_vector"]
 
@@ -114,9 +123,13 @@ class HandModel(JointData):
         self._q.setflags(write=False)
         self._v.setflags(write=False)
         self._lower_tri = np.tril_indices(nv, -1)
-        # Pinocchio 3 fills only the upper triangle of M in crba; newer releases fill both.
-        pin.crba(self.model, self.data, self.neutral())
-        self._symmetrize = not np.allclose(self.data.M, self.data.M.T)
+        # Pinocchio 3 fills only the upper triangle of M in crba; newer releases fill both,
+        # by a copy (M == M.T bit for bit, which lets mass_matrix() hand out crba's own
+        # copy). Tested exactly, also at a configuration where M is dense.
+        self._symmetrize = False
+        for q in (self.neutral(), np.sin(np.arange(1.0, nv + 1.0))):
+            M = pin.crba(self.model, self.data, q)
+            self._symmetrize |= not np.array_equal(M, M.T)
         # Description facts the MuJoCo plant reads (set by the loaders; users may edit them):
         self.collision_exclude: list[tuple[str, str]] = []  # link pairs never in contact
         self.coupled_pairs: list[tuple[str, str, str]] = []  # (J1, J2, tendon name) of J0 couplings
@@ -129,15 +142,20 @@ class HandModel(JointData):
         self._nv, self._shape = nv, (nv,)
         self._zero_v = np.zeros(nv)
         self._zero_v.setflags(write=False)
+        self._ref_data: pin.Data | None = None  # inertial_torque's own Data (made on first use)
         self._bind_data()
 
     def _bind_data(self) -> None:
         """Cache views of data.M, data.g, data.C (each ``data.M`` builds a new array).
 
         Pinocchio fills them in place; a replaced ``self.data`` is noticed and re-read.
+        ``_Mc``/``_gc`` hold the fresh copies of M and g that ``pin.crba`` and
+        ``pin.computeGeneralizedGravity`` return, unshared until the first
+        ``mass_matrix()``/``gravity()`` hands them out (then ``None``: later calls copy).
         """
         self._bound = self.data
         self._Mv, self._gv, self._Cv = self.data.M, self.data.g, self.data.C
+        self._Mc = self._gc = None
 
     # ------------------------------------------------------------------ loaders
     @classmethod
@@ -341,30 +359,35 @@ class HandModel(JointData):
             and v.dtype is _F64
             and q.shape == shape
             and v.shape == shape
-            and math.isfinite((both := _frombuffer(q.tobytes() + v.tobytes())).dot(both))
         ):
-            q, v = both[: self._nv], both[self._nv :]  # read-only copies
+            # Immutable copies (no one can make a bytes-backed array writable). q·v is
+            # finite iff every entry of q and v is (x·inf, 0·inf, x·NaN are not finite and
+            # no sum with such a term is); non-finite: check_state raises, an overflowing
+            # q·v of finite entries passes its full checks.
+            q, v = _frombuffer(q.tobytes()), _frombuffer(v.tobytes())
+            if not _isfinite(_vdot(q, v)):
+                q, v = check_state(q, v, self._nv)
         elif v is None:
             q, v = check_vector(q, self._nv, "q"), self._zero_v
             q.setflags(write=False)
         else:
             q, v = check_state(q, v, self._nv)
-        self._q, self._v = q, v
+        self._q, self._v = q, v  # the body of _update_trusted, inlined
         model, data = self.model, self.data
-        pin.crba(model, data, q)
-        pin.computeGeneralizedGravity(model, data, q)
+        self._Mc = _crba(model, data, q)
+        self._gc = _gravity(model, data, q)
         self._updated = True
-        self._lazy = 0  # nothing of nle, C, kinematics computed at this state yet
+        self._lazy = 0
         return self
 
     def _update_trusted(self, q: np.ndarray, v: np.ndarray) -> HandModel:
         """:meth:`update` after validation: ``q``, ``v`` are finite float64 (nv,) arrays we own."""
         self._q, self._v = q, v
         model, data = self.model, self.data
-        pin.crba(model, data, q)
-        pin.computeGeneralizedGravity(model, data, q)
+        self._Mc = _crba(model, data, q)  # Pinocchio returns a fresh copy of data.M ...
+        self._gc = _gravity(model, data, q)  # ... and of data.g: the first reads hand them out
         self._updated = True
-        self._lazy = 0
+        self._lazy = 0  # nothing of nle, C, kinematics computed at this state yet
         return self
 
     def _require_update(self) -> None:
@@ -377,9 +400,14 @@ class HandModel(JointData):
         """Joint-space inertia M(q) including armature (nv, nv) [kg m^2].
 
         Args:
-            copy: return a copy (default). ``False`` returns Pinocchio's buffer, which the
-                next :meth:`update` overwrites.
+            copy: return a new array (default): M(q) of the last :meth:`update`. ``False``
+                returns Pinocchio's buffer, which the next :meth:`update` overwrites.
         """
+        if copy and self._updated and self.data is self._bound and not self._symmetrize:
+            M = self._Mc  # crba's own copy of data.M, not handed out yet
+            if M is not None:
+                self._Mc = None
+                return M
         if not self._updated:
             self._require_update()
         if self.data is not self._bound:
@@ -387,15 +415,30 @@ class HandModel(JointData):
         M = self._Mv
         if self._symmetrize:
             M[self._lower_tri] = M.T[self._lower_tri]
-        return M.copy() if copy else M
+        if copy:
+            return M.copy()
+        self._Mc = None  # the caller may write into the buffer: later copies are of it
+        return M
 
     def gravity(self, copy: bool = True) -> np.ndarray:
-        """Generalized gravity g(q) (nv,) [N m]: the torque that holds the hand still."""
+        """Generalized gravity g(q) (nv,) [N m]: the torque that holds the hand still.
+
+        Args:
+            copy: as for :meth:`mass_matrix`.
+        """
+        if copy and self._updated and self.data is self._bound:
+            g = self._gc  # computeGeneralizedGravity's own copy of data.g
+            if g is not None:
+                self._gc = None
+                return g
         if not self._updated:
             self._require_update()
         if self.data is not self._bound:
             self._bind_data()
-        return self._gv.copy() if copy else self._gv
+        if copy:
+            return self._gv.copy()
+        self._gc = None
+        return self._gv
 
     def nonlinear_effects(self, copy: bool = True) -> np.ndarray:
         """C(q, v) v + g(q) (nv,) [N m]; MuJoCo's ``qfrc_bias``."""
@@ -414,6 +457,55 @@ class HandModel(JointData):
         if self.data is not self._bound:
             self._bind_data()
         return self._Cv.copy() if copy else self._Cv
+
+    def inertial_torque(self, a: npt.ArrayLike, w: npt.ArrayLike) -> np.ndarray:
+        """``M(q) a + C(q, v) w`` (nv,) [N m] at the state (q, v) of the last :meth:`update`.
+
+        With ``a = q̈_r`` [rad/s^2] and ``w = q̇_r`` [rad/s] it is the Slotine–Li reference
+        torque less g(q). No Coriolis matrix is formed: Pinocchio's C is
+        Christoffel-consistent (``C(q, v) w == C(q, w) v``), so the quadratic term
+        ``Q(x) = C(q, x) x`` polarizes, ``C(q, v) w = Q((v + w)/2) − Q((v − w)/2)``, and::
+
+            M a + C(q, v) w = rnea(q, (v + w)/2, a) − rnea(q, (v − w)/2, 0)    # g cancels
+
+        Two RNEA passes, cheaper than ``computeCoriolisMatrix`` and two matrix products
+        (``benchmarks/bench_model.py --breakdown`` times both), on a ``pinocchio.Data`` of
+        its own: :attr:`data` (M, g) and the lazily computed terms of the update are left
+        alone. Equals ``mass_matrix() @ a + coriolis() @ w`` to round-off, not bit for bit.
+
+        Args:
+            a: an acceleration (nv,) [rad/s^2].
+            w: a velocity (nv,) [rad/s].
+
+        Raises:
+            InvalidStateError: no :meth:`update` yet (or a model change since), or ``a``,
+                ``w`` not finite (nv,) vectors (the messages of :func:`check_vector`).
+        """
+        if (
+            type(a) is _ND
+            and type(w) is _ND
+            and a.dtype is _F64
+            and w.dtype is _F64
+            and a.shape == self._shape
+            and w.shape == self._shape
+        ):
+            if _isfinite(_vdot(a, w)):  # the finiteness test of update
+                return self._inertial_torque(a, w)
+        return self._inertial_torque(check_vector(a, self._nv, "a"), check_vector(w, self._nv, "w"))
+
+    def _inertial_torque(self, a: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """:meth:`inertial_torque` trusting ``a``, ``w``: float64 (nv,) arrays (a new array)."""
+        if not self._updated:
+            self._require_update()
+        data = self._ref_data
+        if data is None:
+            data = self._ref_data = self.model.createData()
+        model, q = self.model, self._q
+        vp = self._v + w
+        vp *= 0.5  # (v + w)/2
+        tau = _rnea(model, data, q, vp, a)  # M a + Q(vp) + g, a fresh array
+        tau -= _rnea(model, data, q, vp - w, self._zero_v)  # − Q((v − w)/2) − g
+        return tau
 
     def _forward_kinematics(self) -> None:
         self._require_update()
