@@ -8,7 +8,8 @@ the same run (interleaved rounds), with a per-stage table of each: validation, t
 filter (with e, ε and J_e), model update, law (watchdog, τ_model, adaptation, gains),
 saturation. The first call's kernel compile/load time is reported, not counted.
 Last line: ``controller_us=... bare_pinocchio_us=... ratio=...`` for ``tau_model="gravity"``
-on the default path (kernels when numba is installed).
+on the default path (kernels when numba is installed). The table's sum adds the stages
+compute() runs on each path (kernels: validation, model update, the fused call).
 
 Usage: python benchmarks/bench_controller.py [--calls 10000] [--rounds 5] [--compile-time]
 """
@@ -142,6 +143,13 @@ def stage_fns(ctrl: AdaptiveImpedanceController, x: Inputs) -> dict:
     return stages
 
 
+def runs(names, mode: str) -> list[str]:
+    """The stages compute() runs on ``mode``'s path with tau_model="gravity" (the sum's rows)."""
+    if mode == "numpy":
+        return [s for s in names if not s.startswith("[")]
+    return [s for s in names if s.startswith(("validation", "model update", "[fused"))]
+
+
 def compile_time() -> None:
     """First-call time of the kernels in fresh processes: a cold numba cache, then a warm one."""
     import tempfile
@@ -244,14 +252,14 @@ def main() -> None:
                 for m in modes
             )
         )
-    total = {
-        m: sum(np.median(stage_samples[m, s]) for s in stages[m] if not s.startswith("[")) for m in modes
-    }
-    print(f"  {'sum of stages':<46}" + "".join(f"{total[m]:10.2f}" for m in modes))
+    total = {m: sum(np.median(stage_samples[m, s]) for s in runs(stages[m], m)) for m in modes}
+    print(f"  {'sum of the stages compute() runs':<46}" + "".join(f"{total[m]:10.2f}" for m in modes))
     print(f"  {'compute() (measured)':<46}" + "".join(f"{us[m, 'gravity']:10.2f}" for m in modes))
     if "auto" in modes:
-        print("  (kernels: the law row includes the torque and saturation; the saturation row is the")
-        print("   torque kernel alone)")
+        print("  (kernels: compute() runs validation, model update and the fused call, which does the")
+        print("   filter ... saturation and the phase basis; the filter, law and saturation rows are")
+        print("   the separate kernels of a Python model term's path: the law row includes the torque")
+        print("   and saturation, the saturation row is the torque kernel alone)")
     if args.compile_time and "auto" in modes:
         compile_time()
     for mode in modes[1:]:

@@ -133,3 +133,25 @@ def test_nstep_steps_the_plant_n_times():
     b = many.step(tau, nstep=3)
     assert np.array_equal(a.q, b.q) and a.t == b.t == pytest.approx(3 * once.timestep)
     assert many.step(tau, nstep=0).t == b.t  # no step
+
+
+def test_contact_readout_refuses_buffers_it_would_misread():
+    from compliant_hand.exceptions import InvalidParameterError
+
+    task = make_task("grasp_cube")
+    for _ in _drive(task, 1500, 1500):
+        pass
+    readout, ncon = task.contact_readout, task.sim.data.ncon
+    assert ncon > 0
+    good_acc, good_out = np.zeros((2, 6)), np.zeros(ncon)
+    assert readout.read(good_acc, good_out) > 0
+    bad = [
+        (np.zeros((2, 6), dtype=np.int64), good_out),  # same item size, other dtype
+        (np.zeros((2, 6, 1)), good_out),
+        (np.zeros((3, 6)), good_out),
+        (good_acc, np.zeros(ncon - 1)),  # too short: the kernel would write past its end
+        (good_acc, np.zeros((ncon, 1))),
+    ]
+    for acc, out in bad:
+        with pytest.raises(InvalidParameterError, match="ContactReadout.read"):
+            readout.read(acc, out)

@@ -12,6 +12,7 @@ from compliant_hand.controllers import (
     saturate,
 )
 from compliant_hand.exceptions import InvalidParameterError, InvalidStateError
+from compliant_hand.hand_model import jit
 
 
 def make_filter(**kw):
@@ -53,6 +54,17 @@ def test_rate_limit_per_joint():
     for _ in range(20):
         out = f.filter([1.0, 1.0, 2.0], dt)
     np.testing.assert_allclose(out, [1.0, 1.0, 0.5 + 21 * 0.01])
+
+
+@pytest.mark.parametrize("mode", ["numpy", "auto"])
+def test_zero_dt_holds_rate_limited_joints_and_lets_unlimited_ones_follow(monkeypatch, mode):
+    monkeypatch.setenv(jit.ENV, mode)  # the numpy reference and the kernel (when numba is installed)
+    f = make_filter()  # max_velocity [10, inf, 1]: mixed, so the rate limit runs
+    out = f.filter([1.0, 1.0, 2.0], 0.0)  # no time passed: vmax·0 = 0, but inf·0 must not be NaN
+    np.testing.assert_array_equal(out, [0.0, 1.0, 0.5])
+    assert f.counters()["rate_limited"] == 2
+    out = f.filter([1.0, 1.0, 2.0], 0.01)  # then on at the rate limits
+    np.testing.assert_allclose(out, [0.1, 1.0, 0.51])
 
 
 def test_staleness_watchdog():

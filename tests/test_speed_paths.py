@@ -39,6 +39,7 @@ CONFIGS = {
     ),
     "adaptive_refdyn": (AdaptiveImpedanceController, {"tau_model": "reference_dynamics"}),
     "adaptive_no_watchdog": (AdaptiveImpedanceController, {"sensor_watchdog": False}),
+    "adaptive_frozen_phase": (AdaptiveImpedanceController, {"freeze_phase": True, "tau_model": "none"}),
     "fixed": (FixedImpedanceController, {}),
     "fixed_friction": (FixedImpedanceController, {"tau_model": "joint_friction"}),
     "position": (PositionController, {}),
@@ -94,6 +95,30 @@ def test_kernel_controllers_equal_the_numpy_reference(shadow, pendulum, monkeypa
     if hasattr(ref, "theta"):
         assert np.array_equal(ref.theta, fast.theta) and ref.phase == fast.phase
     assert fast.counters()["saturated"] > 0  # the saturation branch ran
+
+
+@pytest.mark.parametrize("name", ["adaptive", "fixed"])
+def test_fused_step_across_basis_blocks_equals_numpy_and_keeps_every_output(pendulum, monkeypatch, name):
+    """Past the end of a basis block and a dt change (the compiled step asks for the next block);
+    every ControlOutput handed out stays as it was while later steps run."""
+    cls, kw = CONFIGS[name]
+    ref = build(monkeypatch, "numpy", cls, pendulum, **kw)
+    fast = build(monkeypatch, "auto", cls, pendulum, **kw)
+    assert fast._fused is not None
+    kept, copies = [], []
+    for q, v, target, dt, fresh in sequence(pendulum, np.random.default_rng(5), 1300):
+        a = ref.compute(q, v, target, dt, fresh=fresh)
+        b = fast.compute(q, v, target, dt, fresh=fresh)
+        for field, x, y in zip(a._fields, a, b, strict=True):
+            assert np.array_equal(x, y), field
+        kept.append(b)
+        copies.append([np.copy(x) for x in b])
+    for out, copy in zip(kept, copies, strict=True):
+        assert all(np.array_equal(x, y) for x, y in zip(out, copy, strict=True))
+    assert ref.counters() == fast.counters()
+    if hasattr(ref, "theta"):
+        assert np.array_equal(ref.theta, fast.theta) and ref.phase == fast.phase
+        assert ref.basis.t == fast.basis.t and np.array_equal(ref.basis.g, fast.basis.g)
 
 
 def test_the_watchdog_branches_ran_in_the_comparison(shadow, monkeypatch):

@@ -188,6 +188,8 @@ class AdaptiveImpedanceController(Controller):
             n_basis, tau_s, duration=duration, centres=centres, widths=widths, freeze=freeze_phase
         )
         N = self.basis.n_basis
+        self._pack(N)  # the weights and the basis block join the packed state
+        self.basis._rehome(self._I[slice(*L.I_BASIS)], self._S[L.S_BASIS_DT : L.S_BASIS_DT + 1], self._G)
         if not bandwidth_hz > 0:
             raise InvalidParameterError(f"bandwidth_hz must be > 0 Hz, got {bandwidth_hz!r}")
         self.bandwidth_hz = float(bandwidth_hz)
@@ -253,8 +255,7 @@ class AdaptiveImpedanceController(Controller):
         self._afs, self._aflags = self._S[slice(*L.S_ADAPTIVE)], self._I[slice(*L.I_ADAPTIVE)]
         self._afs[:] = (1.0, math.nan, self.forgetting_a, self.forgetting_b, ramp, self.stale_gain_floor)
         self._aflags[:] = (self.forgetting, self.bounds, self.inertia_normalised, ramp > 0)
-        self._TH = np.empty((3, *self._theta0.shape))  # θ − base, then its bounds (full shape)
-        self._delta, self._dlo, self._dhi = self._TH
+        self._delta, self._dlo, self._dhi = self._TH  # θ − base, then its bounds (full shape)
         self._reset()
         self._enable_adaptive_fast(AdaptiveImpedanceController)
 

@@ -17,11 +17,12 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from compliant_hand.controllers import layout as L
 from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.hand_model.jit import load_kernels
 
 #: Steps of one precomputed block of :meth:`PhaseBasis.step` (0.5 s at 1 kHz).
-BLOCK = 512
+BLOCK = L.BASIS_BLOCK
 
 
 def default_centres(n_basis: int, tau_s: float, duration: float) -> np.ndarray:
@@ -116,44 +117,93 @@ class PhaseBasis:
                 raise InvalidParameterError(f"widths must be finite and > 0 [1/phase^2], got {widths!r}")
         self.centres = c
         self.widths = h
-        self.freeze = bool(freeze)
         self._neg_half_h = -0.5 * h
         self._ones = np.ones(self.n_basis)
+        # the cursor (layout B_*: next step of the block, its size, frozen) and the block's dt
+        self._pos, self._bdt = np.zeros(3, dtype=np.int64), np.full(1, math.nan)
+        self.freeze = freeze
+        self._G: np.ndarray | None = None  # a copy of the block in a controller's arena
+        self._sblk: list[float] = []
+        self._tblk: list[float] = []
+        self._gblk = np.empty((0, self.n_basis))
         self.reset()
 
     def reset(self) -> None:
         """Restart the phase at ``s = 1``."""
-        self.s = 1.0
-        self.t = 0.0
-        self._g = gaussian_basis(self.s, self.centres, self.widths)
-        self._block_dt: float | None = None
-        self._next = self._size = 0
+        self._s, self._t = 1.0, 0.0  # the phase before the block's first step
+        self._g = gaussian_basis(1.0, self.centres, self.widths)
+        self._pos[L.B_NEXT] = self._pos[L.B_SIZE] = 0
+        self._bdt[0] = math.nan  # no block
+        if self._G is not None:
+            self._G[0] = self._g  # at cursor 0, G[0] holds the current g (what a frozen step reads)
+
+    def _rehome(self, pos: np.ndarray, bdt: np.ndarray, G: np.ndarray) -> None:
+        """Keep the cursor, the block's dt and a copy of the block in a controller's arena (views).
+
+        The compiled step then serves ``g`` itself (layout ``B_*``): it reads row ``next`` of
+        ``G`` and advances the cursor, and asks for :meth:`_fill` (``STATUS_FILL``) at the end
+        of a block or when ``dt`` changes.
+        """
+        pos[:], bdt[:] = self._pos, self._bdt
+        self._pos, self._bdt, self._G = pos, bdt, G
+        G[: len(self._gblk)] = self._gblk
+        if not self._pos[L.B_NEXT]:
+            G[0] = self._g  # at cursor 0, G[0] holds the current g (what a frozen step reads)
+
+    @property
+    def freeze(self) -> bool:
+        """Whether the phase stays at ``s = 1`` (kept in the cursor, which compiled steps read)."""
+        return bool(self._pos[L.B_FROZEN])
+
+    @freeze.setter
+    def freeze(self, value: bool) -> None:
+        self._pos[L.B_FROZEN] = bool(value)
+
+    @property
+    def s(self) -> float:
+        """Current phase (dimensionless, 1 at reset)."""
+        k = self._pos[0]
+        return self._sblk[k - 1] if k else self._s
+
+    @property
+    def t(self) -> float:
+        """Time integrated since the reset [s]."""
+        k = self._pos[0]
+        return self._tblk[k - 1] if k else self._t
+
+    @property
+    def g(self) -> np.ndarray:
+        """Basis vector at the current phase (N,) (read-only while it comes from a block)."""
+        k = self._pos[0]
+        return self._gblk[k - 1] if k else self._g
 
     def step(self, dt: float) -> np.ndarray:
         """Advance the phase by ``dt`` [s] and return ``g(s)`` at the new phase (N,)."""
-        if not self.freeze:
-            k = self._next
-            if k == self._size or dt != self._block_dt:
-                self._fill(dt)
-                k = 0
-            self.s, self.t, self._g = self._block[k]
-            self._next = k + 1
-        return self._g
+        if self.freeze:
+            return self.g
+        pos = self._pos
+        k = pos[0]
+        if k == pos[1] or dt != self._bdt[0]:
+            self._fill(dt)
+            k = 0
+        pos[0] = k + 1
+        return self._gblk[k]
 
     def _fill(self, dt: float) -> None:
         """The next :data:`BLOCK` steps of ``dt`` from the current phase (what :meth:`_one_step` gives)."""
         n, nb = BLOCK, self.n_basis
+        self._s, self._t, self._g = s0, t0, g0 = self.s, self.t, self.g
         factor = math.exp(-dt / self.tau_s)
         s, t = np.empty(n), np.empty(n)
         kern = load_kernels("compliant_hand.controllers.kernels")
         g = np.empty((n, nb))
         if kern is not None:
             d = np.empty((n, nb))
-            kern.basis_block(self.s, self.t, factor, dt, self.centres, self._neg_half_h, s, t, d)
+            kern.basis_block(s0, t0, factor, dt, self.centres, self._neg_half_h, s, t, d)
             w = np.exp(d, out=d)
-            kern.basis_normalise(w, self._ones, self._g, g)
+            kern.basis_normalise(w, self._ones, g0, g)
         else:
-            phase, time = self.s, self.t
+            phase, time = s0, t0
             for k in range(n):
                 phase *= factor
                 time += dt
@@ -162,35 +212,34 @@ class PhaseBasis:
             d *= d
             d *= self._neg_half_h
             w = np.exp(d, out=d)
-            prev = self._g
+            prev = g0
             for k in range(n):
                 total = w[k].dot(self._ones)
                 g[k] = w[k] / total if total > 0.0 else prev  # underflow everywhere: keep g
                 prev = g[k]
         g.setflags(write=False)
-        self._block = list(zip(s.tolist(), t.tolist(), g, strict=True))
-        self._block_dt, self._next, self._size = dt, 0, n
+        self._sblk, self._tblk, self._gblk = s.tolist(), t.tolist(), g
+        if self._G is not None:
+            self._G[:n] = g
+        self._pos[0], self._pos[1], self._bdt[0] = 0, n, dt
 
     def _one_step(self, dt: float) -> np.ndarray:
         """One step computed on its own (the reference :meth:`step` agrees with)."""
         if not self.freeze:
-            self.s *= math.exp(-dt / self.tau_s)
-            self.t += dt
-            d = self.s - self.centres
+            s = self.s * math.exp(-dt / self.tau_s)
+            t = self.t + dt
+            d = s - self.centres
             d *= d
             d *= self._neg_half_h
             w = np.exp(d, out=d)
             total = w.dot(self._ones)
-            if total > 0.0:
-                self._g = w / total
             # else: every Gaussian underflowed (s far beyond the last centre): keep g
-            self._block_dt = None  # the block no longer continues from here
-        return self._g
-
-    @property
-    def g(self) -> np.ndarray:
-        """Basis vector at the current phase (N,) (a read-only view)."""
-        return self._g
+            g = w / total if total > 0.0 else self.g
+            self._s, self._t, self._g = s, t, g
+            self._pos[0], self._bdt[0] = 0, math.nan  # the block no longer continues from here
+            if self._G is not None:
+                self._G[0] = g  # at cursor 0, G[0] holds the current g (what a frozen step reads)
+        return self.g
 
     def params(self) -> dict:
         """JSON-serialisable description."""

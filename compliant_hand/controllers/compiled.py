@@ -1,11 +1,17 @@
 """The compiled control step of :class:`~compliant_hand.controllers.controller.Controller`.
 
 :class:`CompiledStep` (a mixin of every controller) packs the target filter's, the sensor
-watchdog's and the controller's state into the three arrays of
-:mod:`~compliant_hand.controllers.layout`, and calls the kernels of
-:mod:`~compliant_hand.controllers.kernels`: the whole step in one call for the built-in
-model terms (``"gravity"``, ``"none"``), else the law after a Python model term. The
-numpy code of the controllers stays the reference; the kernels compute the same numbers.
+watchdog's and the controller's state into one arena (:mod:`~compliant_hand.controllers.layout`),
+and calls the kernels of :mod:`~compliant_hand.controllers.kernels`: the whole step in one
+call for the built-in model terms (``"gravity"``, ``"none"``), else the law after a Python
+model term. The numpy code of the controllers stays the reference; the kernels compute the
+same numbers.
+
+The whole step is the hot path (a few µs of Python around Pinocchio and the kernel), so it
+calls the kernel's compiled entry point directly (:func:`~compliant_hand.hand_model.jit.compiled_entry`,
+bound once to the argument types, see :meth:`CompiledStep._bind_step`), passes the state as
+one array, lets the kernel serve the phase basis from the arena, and (adaptive step) reads
+the kernel's status only when the returned J_e is NaN. Every step's outputs are new arrays.
 """
 
 from __future__ import annotations
@@ -17,11 +23,14 @@ import numpy as np
 
 from compliant_hand.controllers import layout as L
 from compliant_hand.controllers.outputs import ControlOutput
+from compliant_hand.hand_model.jit import compiled_entry
 
 if TYPE_CHECKING:
     from compliant_hand.hand_model import HandModel
 
 _new_output = tuple.__new__  # a ControlOutput without NamedTuple.__new__'s extra call (hot path)
+_empty, _BOOL = np.empty, np.dtype(np.bool_)
+_ANY = (0, 3, 4, 6)  # the compiled step's arguments from outside: raw, q, v, the model term's source
 _TARGET, _TAU_M, _TAU, _RAW, _K, _D, _FF = L.O_TARGET, L.O_TAU_M, L.O_TAU, L.O_RAW, L.O_K, L.O_D, L.O_FF
 _STATUS = L.CS_STATUS
 
@@ -44,21 +53,32 @@ class CompiledStep:
     _none: np.ndarray
     _constant_gains: Any
     _step_kernel: Any
-    _has_wd: bool
+    _zeros: np.ndarray
     basis: Any
-    _TH: np.ndarray
     _nonfinite: Callable[[np.ndarray], None]
 
-    def _pack(self) -> None:
-        """Put the filter's, the watchdog's and the controller's state into three arrays (layout)."""
+    def _pack(self, n_basis: int = 0) -> None:
+        """Put the filter's, the watchdog's and the controller's state into one arena (layout).
+
+        Called again with the number of basis functions by the adaptive controller (its
+        weights and basis block live there too); the values packed so far are kept.
+        """
         nv = self.nv
-        R, S, I = np.zeros((L.R_SIZE, nv)), np.zeros(L.S_SIZE), np.zeros(L.I_SIZE, dtype=np.int64)  # noqa: E741
-        self._R, self._S, self._I = R, S, I
+        s, i, th, g, size = L.arena_offsets(nv, n_basis)
+        A = np.zeros(size)
+        R, S, I = A[:s].reshape(L.R_SIZE, nv), A[s:i], A[i:th].view(np.int64)  # noqa: E741
+        if hasattr(self, "_A"):
+            R[:], S[:], I[:] = self._R, self._S, self._I
+        self._A, self._R, self._S, self._I = A, R, S, I
+        self._TH = A[th:g].reshape(3, 3, nv, n_basis)  # θ − base, then its bounds (adaptive)
+        self._G = A[g:].reshape(L.BASIS_BLOCK, n_basis)  # the basis block (adaptive)
+        I[L.I_STEP[0] + L.STEP_NB] = n_basis
         self.target_filter._rehome(R[slice(*L.R_FILTER)], S[slice(*L.S_FILTER)], I[slice(*L.I_FILTER)])
         wd = self.watchdog
         if wd is not None:
             wd._rehome(R[slice(*L.R_WATCHDOG)], S[slice(*L.S_WATCHDOG)], I[slice(*L.I_WATCHDOG)])
             self._B = wd._flags
+            I[L.I_STEP[0] + L.STEP_HAS_WD] = 1
         else:
             R[L.R_WATCHDOG[0] + L.W_SCALE] = 1.0
             self._B = np.zeros((2, nv), dtype=bool)
@@ -68,6 +88,7 @@ class CompiledStep:
         R[L.R_PI] = self.pi
         self.pi = R[L.R_PI]
         self._wd_idle = (R[L.R_WATCHDOG[0] + L.W_SCALE], self._B[1])  # scale 1, nothing flagged
+        self._entry, self._entry_M = None, None  # the compiled step's entry point, bound to M
 
     def _watchdog_inputs(self) -> tuple[np.ndarray, np.ndarray, bool]:
         """(scale, flagged, active) of the sensor watchdog for a compiled law (idle without one)."""
@@ -80,15 +101,6 @@ class CompiledStep:
         """What a fused step copies as τ_model: g(q) (a view; compute has checked the model) or 0."""
         return self.hand._gv if self._gravity_term else self._none
 
-    def _output(self, out: np.ndarray, sat: np.ndarray, cost: float, gains=None) -> ControlOutput:
-        """The ControlOutput of a fused step (``gains``: shared constant ones, else out's rows)."""
-        if self._cst[_STATUS]:
-            self._nonfinite(self.hand.q)
-        if gains is None:
-            gains = out[_K], out[_D], out[_FF]
-        tau_m = out[_TAU_M] if self._gravity_term else self._none
-        return _new_output(ControlOutput, (out[_TAU], *gains, cost, tau_m, out[_TARGET], sat, out[_RAW]))
-
     def _constant_fast(self, tau_m, e, e_dot, eps, dt, M, out, sat):
         """The compiled law of constant-gain controllers (``self._constant_gains``)."""
         scale, _, active = self._watchdog_inputs()
@@ -98,16 +110,34 @@ class CompiledStep:
             return None
         return (out[L.O_K], out[L.O_D], out[L.O_FF]) if active else self._constant_gains
 
-    def _constant_fused(self, raw, dt, code, q, e_dot, M):
+    def _constant_fused(self, raw, dt, code, q, v, M):
         """The whole step of a constant-gain controller with a built-in model term, compiled."""
-        out, sat = np.empty(self._out_shape), np.empty(self.nv, dtype=bool)
-        wd = self.watchdog
-        cost = self._kernels.constant_step(
-            raw, dt, code, q, e_dot, M, self._term_source(), self._R, self._S, self._I, self._B, out, sat,
-            wd is not None,
-        )  # fmt: skip
-        active = wd is not None and self._I[L.I_WATCHDOG[0] + L.WS_ACTIVE]
-        return self._output(out, sat, cost, None if active else self._constant_gains)
+        out, sat = _empty(self._out_shape), _empty(self.nv, _BOOL)
+        step = self._entry if M is self._entry_M else self._bind_step
+        cost = step(raw, dt, code, q, v, M, self._term_source(), self._A, self._B, out, sat)
+        status = self._cst[_STATUS]
+        if status == L.STATUS_OK:
+            gains = self._constant_gains
+        elif status == L.STATUS_SCALED:
+            gains = out[_K], out[_D], out[_FF]
+        else:
+            self._nonfinite(self.hand.q)
+        tau_m = out[_TAU_M] if self._gravity_term else self._none
+        return _new_output(ControlOutput, (out[_TAU], *gains, cost, tau_m, out[_TARGET], sat, out[_RAW]))
+
+    def _bind_step(self, raw, dt, code, q, v, M, *rest):
+        """Bind ``self._entry`` to the compiled step for these arrays (M's layout), then call it.
+
+        The entry point skips numba's type dispatch, so it is built for fixed types: float64
+        ``dt``, int64 ``code`` and float64 (nv,) vectors of any strides (``raw``, ``q``, ``v``,
+        the model term's source: :meth:`Controller.compute` checks ``raw``, the hand model
+        validates ``q`` and ``v``); the other arrays are the controller's own. ``M`` is
+        Pinocchio's buffer: a new object (the hand's data replaced) binds again.
+        """
+        z = self._zeros  # an example of each vector's type: float64 (nv,), read-only
+        self._entry = compiled_entry(self._step_kernel, z, 0.0, 0, z, z, M, z, *rest[1:], any_layout=_ANY)
+        self._entry_M = M
+        return self._entry(raw, dt, code, q, v, M, *rest)
 
     def _enable_constant_fast(self, owner: Any) -> None:
         """Use the compiled constant law when kernels run and ``owner``'s hooks are not overridden."""
@@ -117,7 +147,7 @@ class CompiledStep:
             self._gain_rows[:] = np.stack(self._constant_gains)
             self._fast = self._constant_fast
             if self._builtin_term:
-                self._fused = self._constant_fused
+                self._fused, self._step_kernel = self._constant_fused, self._kernels.constant_step
 
     def _adaptive_fast(self, tau_m, e, e_dot, eps, dt, M, out, sat):
         """:meth:`advance`, :meth:`gains`, the watchdog scale and the torque, compiled (same numbers)."""
@@ -130,21 +160,22 @@ class CompiledStep:
         )  # fmt: skip
         return (out[L.O_K], out[L.O_D], out[L.O_FF]) if ok else None
 
-    def _adaptive_fused(self, raw, dt, code, q, e_dot, M):
-        """The whole step with a built-in model term, compiled (filter ... saturation)."""
-        g = self.basis.step(dt)
-        out, sat = np.empty(self._out_shape), np.empty(self.nv, dtype=bool)
+    def _adaptive_fused(self, raw, dt, code, q, v, M):
+        """The whole step with a built-in model term, compiled (phase, filter ... saturation)."""
+        out, sat = _empty(self._out_shape), _empty(self.nv, _BOOL)
+        step = self._entry if M is self._entry_M else self._bind_step
         grav = self._gravity_term
-        cost = self._step_kernel(
-            raw, dt, code, q, e_dot, M, self.hand._gv if grav else self._none, g, self._R, self._S, self._I,
-            self._B, self._TH, out, sat, self._has_wd,
-        )  # fmt: skip
-        if self._cst[_STATUS]:
+        cost = step(raw, dt, code, q, v, M, self.hand._gv if grav else self._none, self._A, self._B, out, sat)
+        if cost != cost and self._cst[_STATUS]:  # NaN: a status to act on (or a NaN J_e, status 0)
+            if self._cst[_STATUS] == L.STATUS_FILL:  # the basis block ran out: the next one, again
+                self.basis._fill(dt)
+                return self._adaptive_fused(raw, dt, code, q, v, M)
             self._nonfinite(self.hand.q)
-        tau_m = out[_TAU_M] if grav else self._none
         return _new_output(
-            ControlOutput, (out[_TAU], out[_K], out[_D], out[_FF], cost, tau_m, out[_TARGET], sat, out[_RAW])
-        )
+            ControlOutput,
+            (out[_TAU], out[_K], out[_D], out[_FF], cost, out[_TAU_M] if grav else self._none, out[_TARGET],
+             sat, out[_RAW]),
+        )  # fmt: skip
 
     def _enable_adaptive_fast(self, owner: Any) -> None:
         """Use the compiled adaptive law when kernels run and ``owner``'s hooks are not overridden."""
@@ -152,5 +183,4 @@ class CompiledStep:
         if self._kernels is not None and cls.advance is owner.advance and cls.gains is owner.gains:
             self._fast = self._adaptive_fast
             if self._builtin_term:
-                self._fused = self._adaptive_fused
-                self._step_kernel, self._has_wd = self._kernels.adaptive_step, self.watchdog is not None
+                self._fused, self._step_kernel = self._adaptive_fused, self._kernels.adaptive_step

@@ -73,7 +73,7 @@ __all__ = [
 #: The registered model-term names (a live view of :data:`MODEL_TERMS`' keys).
 TAU_MODELS = MODEL_TERMS.keys()
 
-_ND, _F64 = np.ndarray, np.dtype(np.float64)
+_ND, _F64, _INF = np.ndarray, np.dtype(np.float64), math.inf
 _new_output = tuple.__new__  # a ControlOutput without NamedTuple.__new__'s extra call (hot path)
 
 
@@ -201,7 +201,7 @@ class Controller(CompiledStep, ABC):
         self._zeros = np.zeros(nv)
         self._zeros.setflags(write=False)
         self._shape, self._out_shape = (nv,), (L.OUT_ROWS, nv)
-        self._started = False
+        self._started, self._ready = False, None  # _ready: the compiled whole step, once reset
         self._kernels = load_kernels("compliant_hand.controllers.kernels")
         self._fast = None  # a subclass's compiled law (advance, gains, torque), when kernels run
         self._fused = None  # a subclass's compiled whole step (built-in gravity or no model term)
@@ -239,7 +239,7 @@ class Controller(CompiledStep, ABC):
         if self.watchdog is not None:
             self.watchdog.reset()
         self._reset()
-        self._started = True
+        self._started, self._ready = True, self._fused
 
     def compute(
         self,
@@ -284,7 +284,7 @@ class Controller(CompiledStep, ABC):
                 ``a_des``; with ``model_updated``, a hand that does not hold ``(q, v)``.
             InvalidParameterError: ``dt`` not finite and > 0.
         """
-        if not (0.0 < dt < math.inf):  # also rejects NaN
+        if not (0.0 < dt < _INF):  # also rejects NaN
             raise InvalidParameterError(f"dt must be finite and > 0 [s], got {dt!r}")
         hand = self.hand
         if model_updated:
@@ -295,17 +295,17 @@ class Controller(CompiledStep, ABC):
                 )
         else:
             hand.update(q, v)
-        q = hand.q  # the validated, read-only copies
-        v = hand.v
         M = hand.mass_matrix(copy=False)  # raises if the model changed since the update
         if a_des is not None:
             a_des = check_vector(a_des, self.nv, "a_des")
         if not self._started:
-            self.reset(q)
-        if self._fused is not None and v_des is None:  # everything in one compiled call
-            if not (type(q_des) is _ND and q_des.dtype is _F64 and q_des.shape == self._shape):
+            self.reset(hand.q)
+        fused = self._ready  # everything in one compiled call (the hot path)
+        if fused is not None and v_des is None:
+            if type(q_des) is not _ND or q_des.dtype is not _F64 or q_des.shape != self._shape:
                 q_des = self.target_filter._numeric(q_des, "q_des")
-            return self._fused(q_des, dt, -1 if fresh is None else int(bool(fresh)), q, v, M)
+            return fused(q_des, dt, -1 if fresh is None else 1 if fresh else 0, hand.q, hand.v, M)
+        q, v = hand.q, hand.v  # the validated, read-only copies
         flt = self.target_filter
         kern = self._kernels
         if kern is None:
@@ -320,9 +320,9 @@ class Controller(CompiledStep, ABC):
             v_d = None if v_des is None else flt.filter_velocity(v_des)
             e_dot = v if v_d is None else v - v_d
             code = -1 if fresh is None else int(bool(fresh))
-            out = np.empty((L.OUT_ROWS, self.nv))
             if self._fused is not None:  # everything in one call (v_des given)
                 return self._fused(raw, dt, code, q, e_dot, M)
+            out = np.empty((L.OUT_ROWS, self.nv))
             cost = kern.control_errors(raw, dt, code, flt._buf, flt._fs, flt._st, q, e_dot, self.pi, M, out)
             q_target, e, eps = out[L.O_TARGET], out[L.O_E], out[L.O_EPS]
         wd = self.watchdog

@@ -11,7 +11,12 @@ minima propagate NaN as ``np.maximum``/``np.minimum`` do, and the reductions (``
 tests/test_speed_paths.py checks both paths against each other over random sequences.
 
 State lives in the objects' preallocated buffers (row layouts: the ``*_ROWS`` constants of
-the owning modules); the kernels update them in place. Imported only when
+the owning modules); the kernels update them in place. The whole-step kernels
+(:func:`adaptive_step`, :func:`constant_step`) take a controller's whole state as one array,
+the arena of :func:`~compliant_hand.controllers.layout.arena_offsets`, use its scratch rows
+instead of allocating, and return J_e, or NaN with a status in ``CS_STATUS`` (layout
+``STATUS_*``). The layout constants are compiled in: numba's cache follows this file only,
+so a change of layout.py alone needs the cache cleared. Imported only when
 :func:`~compliant_hand.hand_model.jit.kernels_enabled`.
 """
 
@@ -106,8 +111,8 @@ def filter_into(raw, dt, fresh, buf, fs, st, out):
         step = buf[L.F_STEP]
         if dt != fs[L.FS_STEP_DT]:
             vmax = buf[L.F_VMAX]
-            for i in range(nv):
-                step[i] = vmax[i] * dt
+            for i in range(nv):  # an unlimited joint's step stays inf (also at dt = 0, inf·0 = NaN)
+                step[i] = vmax[i] * dt if vmax[i] < math.inf else math.inf
             fs[L.FS_STEP_DT] = dt
         nrate = 0
         for i in range(nv):
@@ -120,20 +125,34 @@ def filter_into(raw, dt, fresh, buf, fs, st, out):
     st[L.ST_HAVE_TARGET] = 1
 
 
-@njit(cache=True, nogil=True)
-def control_errors(raw, dt, fresh, buf, fs, st, q, e_dot, pi, M, out):
-    """Filter into out[O_TARGET], then ``e = q − q_target`` (out[O_E]) and ``ε = ė + π e``; J_e."""
+@njit(inline="always")
+def _errors(raw, dt, fresh, buf, fs, st, q, e_dot, pi, M, out, eps_m):
+    """:func:`control_errors` with ``eps_m`` (nv,) as scratch for ``εᵀM``."""
     filter_into(raw, dt, fresh, buf, fs, st, out[L.O_TARGET])
     target, e, eps = out[L.O_TARGET], out[L.O_E], out[L.O_EPS]
     for i in range(q.shape[0]):
         e[i] = q[i] - target[i]
         eps[i] = e_dot[i] + pi[i] * e[i]
-    return 0.5 * np.dot(np.dot(eps, M), eps)
+    np.dot(eps, M, eps_m)  # the gemv np.dot(eps, M) calls
+    return 0.5 * np.dot(eps_m, eps)
+
+
+@njit(cache=True, nogil=True)
+def control_errors(raw, dt, fresh, buf, fs, st, q, e_dot, pi, M, out):
+    """Filter into out[O_TARGET], then ``e = q − q_target`` (out[O_E]) and ``ε = ė + π e``; J_e."""
+    return _errors(raw, dt, fresh, buf, fs, st, q, e_dot, pi, M, out, np.empty(q.shape[0]))
 
 
 @njit(cache=True, nogil=True)
 def watchdog_check(q, dt, tau, have_tau, buf, flags, fs, st):
     """SensorWatchdog.check (``flags`` rows: frozen, flagged)."""
+    nv = q.shape[0]
+    _watchdog(q, dt, tau, have_tau, buf, flags, fs, st, np.empty(nv, np.bool_), np.empty(nv, np.bool_))
+
+
+@njit(inline="always")
+def _watchdog(q, dt, tau, have_tau, buf, flags, fs, st, moved, pushed):
+    """:func:`watchdog_check` with the scratch vectors ``moved`` and ``pushed`` (nv,) given."""
     nv = q.shape[0]
     prev = buf[L.W_PREV]
     if st[L.WS_HAVE_PREV] == 0:
@@ -148,7 +167,6 @@ def watchdog_check(q, dt, tau, have_tau, buf, flags, fs, st):
             jump[i] = vlim[i] * dt + fs[L.WF_MARGIN]
         fs[L.WF_DT] = dt
     jump = buf[L.W_JUMP]
-    moved = np.empty(nv, dtype=np.bool_)
     njump = 0
     for i in range(nv):
         step = abs(q[i] - prev[i])
@@ -162,7 +180,6 @@ def watchdog_check(q, dt, tau, have_tau, buf, flags, fs, st):
         st[L.WS_ACTIVE] = 1
     if have_tau:
         thr = buf[L.W_THR]
-        pushed = np.empty(nv, dtype=np.bool_)
         npushed = 0
         for i in range(nv):
             pushed[i] = abs(tau[i]) >= thr[i] and not moved[i]
@@ -307,10 +324,10 @@ def adaptive_law(tau_m, e, e_dot, eps, dt, M, g, TH, pj, afs, aflags, stale, wd_
     scale = afs[L.AF_SCALE]
     bounded = aflags[L.AG_BOUNDS] == 1
     for r in range(3):
-        prof = np.dot(delta[r], g)  # one gemv per profile, as numpy's stacked matmul
         row = out[L.O_K + r]
+        np.dot(delta[r], g, row)  # one gemv per profile, as numpy's stacked matmul
         for i in range(nv):
-            x = prof[i] + base[r, i]
+            x = row[i] + base[r, i]
             if bounded:
                 x = _clamp(x, lo[r, i], hi[r, i])
             if r < 2 and scale != 1.0:
@@ -322,47 +339,83 @@ def adaptive_law(tau_m, e, e_dot, eps, dt, M, g, TH, pj, afs, aflags, stale, wd_
 
 
 @njit(inline="always")
-def _parts(R, S, I):  # noqa: E741 - the packed arrays (layout.R_*, S_*, I_*) as the components' views
-    flt = (R[L.R_FILTER[0] : L.R_FILTER[1]], S[L.S_FILTER[0] : L.S_FILTER[1]])
-    flt = flt + (I[L.I_FILTER[0] : L.I_FILTER[1]],)
-    wd = (R[L.R_WATCHDOG[0] : L.R_WATCHDOG[1]], S[L.S_WATCHDOG[0] : L.S_WATCHDOG[1]])
-    return flt, wd, I[L.I_WATCHDOG[0] : L.I_WATCHDOG[1]], R[L.R_CONTROL[0] : L.R_CONTROL[1]]
+def _arena(A, nv):
+    """The arena's ``_R``, ``_S``, ``_I`` and where ``_TH`` starts (layout.arena_offsets)."""
+    s = L.R_SIZE * nv
+    i = s + L.S_SIZE
+    th = i + L.I_SIZE
+    return A[:s].reshape((L.R_SIZE, nv)), A[s:i], A[i:th].view(np.int64), th
 
 
 @njit(inline="always")
-def _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, has_wd):  # noqa: E741
+def _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out):  # noqa: E741
     """Filter, e, ε, J_e, the model term (copied from ``gsrc``) and the watchdog; (J_e, active)."""
-    (fbuf, ffs, fst), (wbuf, wfs), wst, cbuf = _parts(R, S, I)
-    cost = control_errors(raw, dt, fresh, fbuf, ffs, fst, q, e_dot, R[L.R_PI], M, out)
+    nv = q.shape[0]
+    fbuf, ffs = R[L.R_FILTER[0] : L.R_FILTER[1]], S[L.S_FILTER[0] : L.S_FILTER[1]]
+    fst, eps_m = I[L.I_FILTER[0] : L.I_FILTER[1]], R[L.R_SCRATCH[0]]
+    cost = _errors(raw, dt, fresh, fbuf, ffs, fst, q, e_dot, R[L.R_PI], M, out, eps_m)
     out[L.O_TAU_M, :] = gsrc
-    if not has_wd:
+    if I[L.I_STEP[0] + L.STEP_HAS_WD] == 0:
         return cost, False
+    wbuf, wfs = R[L.R_WATCHDOG[0] : L.R_WATCHDOG[1]], S[L.S_WATCHDOG[0] : L.S_WATCHDOG[1]]
+    wst = I[L.I_WATCHDOG[0] : L.I_WATCHDOG[1]]
     have_tau = I[L.I_CONTROL[0] + L.CS_HAVE_TAU] == 1
-    watchdog_check(q, dt, cbuf[L.CB_LAST], have_tau, wbuf, B, wfs, wst)
+    flags = R[L.R_SCRATCH[0] + 1].view(np.bool_)
+    tau = R[L.R_CONTROL[0] + L.CB_LAST]
+    _watchdog(q, dt, tau, have_tau, wbuf, B, wfs, wst, flags[:nv], flags[nv : 2 * nv])
     return cost, wst[L.WS_ACTIVE] == 1
 
 
 @njit(cache=True, nogil=True)
-def adaptive_step(raw, dt, fresh, q, e_dot, M, gsrc, g, R, S, I, B, TH, out, sat, has_wd):  # noqa: E741
-    """One whole step of the adaptive controller with a built-in τ_model (``gsrc``: g(q) or 0); J_e."""
-    cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, has_wd)
-    pj = R[L.R_ADAPTIVE[0] : L.R_ADAPTIVE[1]].reshape((L.ADAPTIVE_BLOCKS, 3, q.shape[0]))
+def adaptive_step(raw, dt, fresh, q, e_dot, M, gsrc, A, B, out, sat):
+    """One whole step of the adaptive controller with a built-in τ_model (``gsrc``: g(q) or 0).
+
+    ``A``: the arena (layout). The phase steps first; at the end of a basis block (or a
+    new dt) nothing is done and CS_STATUS says STATUS_FILL. Returns J_e, or NaN with a
+    non-zero CS_STATUS (J_e itself may be NaN: CS_STATUS is 0 then).
+    """
+    nv = q.shape[0]
+    R, S, I, th = _arena(A, nv)  # noqa: E741
+    cst = I[L.I_CONTROL[0] : L.I_CONTROL[1]]
+    nb = I[L.I_STEP[0] + L.STEP_NB]
+    TH = A[th : th + 9 * nv * nb].reshape((3, 3, nv, nb))
+    pos, g0 = I[L.I_BASIS[0] : L.I_BASIS[1]], th + 9 * nv * nb  # the basis cursor, the block
+    if pos[L.B_FROZEN] == 1:  # the current g: the block's last step served, or G[0] at cursor 0
+        row = pos[L.B_NEXT] - 1 if pos[L.B_NEXT] > 0 else 0
+        g = A[g0 + row * nb : g0 + (row + 1) * nb]
+    else:
+        k = pos[L.B_NEXT]
+        if k == pos[L.B_SIZE] or dt != S[L.S_BASIS_DT]:
+            cst[L.CS_STATUS] = L.STATUS_FILL
+            return math.nan
+        pos[L.B_NEXT] = k + 1
+        g = A[g0 + k * nb : g0 + (k + 1) * nb]
+    cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out)
+    pj = R[L.R_ADAPTIVE[0] : L.R_ADAPTIVE[1]].reshape((L.ADAPTIVE_BLOCKS, 3, nv))
     afs, aflags = S[L.S_ADAPTIVE[0] : L.S_ADAPTIVE[1]], I[L.I_ADAPTIVE[0] : L.I_ADAPTIVE[1]]
     stale = I[L.I_FILTER[0] + L.ST_STALE] == 1
     scale, cbuf = R[L.R_WATCHDOG[0] + L.W_SCALE], R[L.R_CONTROL[0] : L.R_CONTROL[1]]
-    cst = I[L.I_CONTROL[0] : L.I_CONTROL[1]]
-    adaptive_law(out[L.O_TAU_M], out[L.O_E], e_dot, out[L.O_EPS], dt, M, g, TH, pj, afs, aflags, stale,
-                 scale, B[1], active, cbuf, cst, out, sat)  # fmt: skip
-    return cost
+    if adaptive_law(out[L.O_TAU_M], out[L.O_E], e_dot, out[L.O_EPS], dt, M, g, TH, pj, afs, aflags, stale,
+                    scale, B[1], active, cbuf, cst, out, sat):  # fmt: skip
+        return cost
+    return math.nan
 
 
 @njit(cache=True, nogil=True)
-def constant_step(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, sat, has_wd):  # noqa: E741
-    """One whole step of a constant-gain controller (gains in R[R_GAINS]) with a built-in τ_model; J_e."""
-    cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out, has_wd)
+def constant_step(raw, dt, fresh, q, e_dot, M, gsrc, A, B, out, sat):
+    """One whole step of a constant-gain controller (gains in R[R_GAINS]) with a built-in τ_model.
+
+    Returns J_e (CS_STATUS: STATUS_SCALED while the watchdog scales the gains into out's
+    rows), or NaN with CS_STATUS = STATUS_NONFINITE.
+    """
+    R, S, I, _ = _arena(A, q.shape[0])  # noqa: E741
+    cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out)
     gains, scale = R[L.R_GAINS[0] : L.R_GAINS[1]], R[L.R_WATCHDOG[0] + L.W_SCALE]
     cbuf, cst = R[L.R_CONTROL[0] : L.R_CONTROL[1]], I[L.I_CONTROL[0] : L.I_CONTROL[1]]
-    constant_law(out[L.O_TAU_M], gains, out[L.O_E], e_dot, scale, active, cbuf, cst, out, sat)
+    if not constant_law(out[L.O_TAU_M], gains, out[L.O_E], e_dot, scale, active, cbuf, cst, out, sat):
+        return math.nan
+    if active:
+        cst[L.CS_STATUS] = L.STATUS_SCALED
     return cost
 
 

@@ -178,11 +178,13 @@ class TargetFilter:
 
         Args:
             q_des: raw target (nv,) [rad]; may contain NaN/inf entries.
-            dt: time since the previous call [s] (> 0).
+            dt: time since the previous call [s] (>= 0; at 0 a rate-limited joint's target
+                stays where it is, an unlimited one follows ``q_des``).
             fresh: whether this is a new target (``None``: decide by comparison).
 
         Raises:
             InvalidStateError: ``q_des`` has the wrong shape or is not numeric.
+            InvalidParameterError: ``dt`` negative, infinite or NaN.
         """
         if not (0.0 <= dt < math.inf):  # also rejects NaN
             raise InvalidParameterError(f"TargetFilter: dt must be finite and >= 0 [s], got {dt!r}")
@@ -238,8 +240,10 @@ class TargetFilter:
             out[:] = clipped
         else:
             prev, step = buf[_TARGET], buf[_STEP]
-            if dt != self._fs[_STEP_DT]:
-                np.multiply(self.max_velocity, dt, out=step)
+            if dt != self._fs[_STEP_DT]:  # vmax·dt; inf for an unlimited joint (at dt = 0 too, not NaN)
+                limited = np.isfinite(self.max_velocity)
+                np.multiply(self.max_velocity, dt, out=step, where=limited)
+                np.copyto(step, np.inf, where=~limited)
                 self._fs[_STEP_DT] = dt
             lo = prev - step
             np.maximum(clipped, lo, out=out)

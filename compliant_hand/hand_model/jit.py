@@ -64,11 +64,13 @@ def compiled_entry(kernel, *args, any_layout: tuple[int, ...] = ()):
     """The compiled function of numba ``kernel`` for the types of ``args``, without numba's dispatch.
 
     Calling a numba dispatcher resolves every argument's type first; for a dozen arrays that
-    is about half of the call's cost. The returned entry point skips that step: it still
-    refuses an argument of another dtype or number of dimensions (``TypeError``), but it
-    takes any array's memory as laid out like the example's. So a hot path calls it only
-    with arrays made like ``args``; the positions in ``any_layout`` (arrays from outside,
-    e.g. a caller's vector or a MuJoCo struct field view) are compiled for any strides.
+    is about half of the call's cost. The returned entry point skips that step, and with it
+    the checks: it refuses an array whose items have another size (``TypeError``), but it
+    takes an int64 array for a float64 one, a (3, 1) array for a vector, and any array's
+    memory as laid out like the example's. So only a hot path calls it, with arrays it made
+    itself or whose dtype and shape it has just checked; the positions in ``any_layout``
+    (arrays from outside, e.g. a caller's vector or a MuJoCo struct field view) are compiled
+    for any strides.
     """
     sig = [kernel.typeof_pyval(a) for a in args]
     for i in any_layout:

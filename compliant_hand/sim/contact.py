@@ -6,7 +6,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from compliant_hand.exceptions import InvalidParameterError
 from compliant_hand.sim.buffers import GrowingArray
+
+_ND, _F64 = np.ndarray, np.dtype(np.float64)
 
 
 class Contact(NamedTuple):
@@ -100,12 +103,13 @@ class ContactReadout:
         self._kernels = load_kernels("compliant_hand.sim.kernels")
         body = np.asarray(model.geom_bodyid, dtype=np.int64)  # per geom: its body and that body's facts
         self._geom_info = np.stack([body, self._is_hand[body], self._region[body], self._is_object[body]])
+        self._acc_shape = (2, 1 + int(self._region.max(initial=0)))  # (object, scenery) x regions
         kern = self._kernels
         if kern is not None:  # entry points without numba's type dispatch (MuJoCo's views: any strides)
             con, ints, f = data.contact, np.zeros((1, 4), dtype=np.int64), np.zeros((1, 3))
             self._normal_forces = compiled_entry(
                 kern.hand_normal_forces, con.geom, con.efc_address, con.dim, data.efc_force, self._geom_info,
-                self._pyramidal, np.zeros((2, 1 + int(self._region.max(initial=0)))), np.zeros(1),
+                self._pyramidal, np.zeros(self._acc_shape), np.zeros(1),
                 any_layout=(0, 1, 2, 3, 6, 7),
             )  # fmt: skip
             self._arrays = compiled_entry(
@@ -120,8 +124,18 @@ class ContactReadout:
         ``out`` must hold ``data.ncon`` entries.
         """
         data = self.data
-        if data.ncon == 0:
+        ncon = data.ncon
+        if ncon == 0:
             return 0
+        if not (
+            type(acc) is _ND and type(out) is _ND and acc.dtype is _F64 and out.dtype is _F64
+            and acc.ndim == 2 and acc.shape[0] == 2 and acc.shape[1] >= self._acc_shape[1]
+            and out.ndim == 1 and out.shape[0] >= ncon
+        ):  # fmt: skip
+            raise InvalidParameterError(
+                f"ContactReadout.read: acc must be a float64 (2, >= {self._acc_shape[1]}) array (object, "
+                f"scenery) x regions and out a float64 vector of at least data.ncon = {ncon} entries"
+            )
         con = data.contact
         if self._kernels is not None:
             return self._normal_forces(
