@@ -91,7 +91,7 @@ def stage_fns(ctrl: AdaptiveImpedanceController, x: Inputs) -> dict:
         flt._numeric(x.q_des, "q_des")
 
     def model_update():
-        hand._update_trusted(qh, vh)
+        hand.update_trusted(qh, vh)
         hand.mass_matrix(copy=False)
 
     if kern is not None:

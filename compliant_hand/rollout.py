@@ -149,6 +149,7 @@ def run_episode(
 
     q_des = task.q0.copy()
     state = sim.state()
+    model = controller.hand
     add_step = recorder.contact_forces.add_step  # (EpisodeRecorder.add_step, one call less)
     interrupted = False
     steps = 0
@@ -165,7 +166,11 @@ def run_episode(
             for hook in hooks:
                 q_cmd = hook.target(t, q_cmd)
                 q_meas, v_meas = hook.sense(t, q_meas, v_meas)
-            out = controller.compute(q_meas, v_meas, q_cmd, dt, fresh=fresh)
+            if hooks:
+                out = controller.compute(q_meas, v_meas, q_cmd, dt, fresh=fresh)
+            else:  # the plant's own state (fresh, finite arrays, see HandSim.step): no second check
+                model.update_trusted(q_meas, v_meas)
+                out = controller.compute(q_meas, v_meas, q_cmd, dt, fresh=fresh, model_updated=True)
             tau = out.tau
             torques.add(tau, out.saturated)
             for hook in hooks:

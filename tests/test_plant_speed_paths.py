@@ -155,3 +155,31 @@ def test_contact_readout_refuses_buffers_it_would_misread():
     for acc, out in bad:
         with pytest.raises(InvalidParameterError, match="ContactReadout.read"):
             readout.read(acc, out)
+
+
+def test_trusted_update_in_the_loop_changes_nothing(monkeypatch):
+    """run_episode without hooks updates the model from the plant's state without re-checking it."""
+    from compliant_hand.hooks import PassThrough
+    from compliant_hand.rollout import run_episode
+
+    task = make_task("grasp_cube")
+    ctrl = make_controller("adaptive", task.hand)
+    cls = type(task.hand)
+    trusted, calls = cls.update_trusted, []
+
+    def counting(self, q, v):
+        assert (
+            q.dtype == np.float64 and q.shape == (self.nv,) and np.isfinite(q).all() and np.isfinite(v).all()
+        )
+        calls.append(q)
+        return trusted(self, q, v)
+
+    monkeypatch.setattr(cls, "update_trusted", counting)
+    plain = run_episode(task, ctrl, seed=1, duration=0.3)
+    assert len(calls) == 300 and len({id(q) for q in calls[-3:]}) == 3  # a new array every step
+    calls.clear()
+    hooked = run_episode(task, ctrl, seed=1, duration=0.3, hooks=[PassThrough()])  # the checked path
+    assert not calls
+    assert plain.metrics == hooked.metrics
+    for key in plain.arrays:
+        assert np.array_equal(plain.arrays[key], hooked.arrays[key]), key

@@ -372,7 +372,7 @@ class HandModel(JointData):
             q.setflags(write=False)
         else:
             q, v = check_state(q, v, self._nv)
-        self._q, self._v = q, v  # the body of _update_trusted, inlined
+        self._q, self._v = q, v  # the body of update_trusted, inlined
         model, data = self.model, self.data
         self._Mc = _crba(model, data, q)
         self._gc = _gravity(model, data, q)
@@ -380,8 +380,15 @@ class HandModel(JointData):
         self._lazy = 0
         return self
 
-    def _update_trusted(self, q: np.ndarray, v: np.ndarray) -> HandModel:
-        """:meth:`update` after validation: ``q``, ``v`` are finite float64 (nv,) arrays we own."""
+    def update_trusted(self, q: np.ndarray, v: np.ndarray) -> HandModel:
+        """:meth:`update` without its checks and copies, for a loop that owns its state arrays.
+
+        ``q`` and ``v`` must be finite float64 (nv,) arrays that nobody writes while the
+        model holds them: :func:`~compliant_hand.rollout.run_episode` passes the state that
+        :meth:`HandSim.step <compliant_hand.sim.hand_sim.HandSim.step>` has just made and
+        checked (when no hook alters what the controller senses). Anything else gives wrong
+        numbers, not an error: use :meth:`update`.
+        """
         self._q, self._v = q, v
         model, data = self.model, self.data
         self._Mc = _crba(model, data, q)  # Pinocchio returns a fresh copy of data.M ...

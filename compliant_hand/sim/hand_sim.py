@@ -217,6 +217,9 @@ class HandSim:
     def step(self, tau: npt.ArrayLike | None = None, nstep: int = 1) -> HandState:
         """Apply joint torques (nv,) [N m] (held for ``nstep`` steps) and advance.
 
+        Returns the new state: new float64 (nv,) arrays, every entry finite (checked here),
+        which is what :meth:`HandModel.update_trusted` asks of its inputs.
+
         Raises:
             InvalidStateError: a torque is non-finite or exceeds the actuator range
                 (saturation belongs to the controller's safety layer, never silent here).
