@@ -364,3 +364,39 @@ def test_effort_limits_from_the_actuators_and_a_warning_where_none(tmp_path):
         hand.set_effort_limit([1.0, -1.0])
     with pytest.raises(UnknownNameError, match="nope"):
         hand.set_effort_limit({"nope": 1.0})
+
+
+def test_hand_model_pickles_and_updates_alike_after_loading():
+    import pickle
+
+    hand = HandModel.shadow_hand()
+    copy = pickle.loads(pickle.dumps(hand))
+    rng = np.random.default_rng(5)
+    q, v = hand.random_configuration(rng), rng.normal(size=hand.nv)
+    a, b = hand.update(q, v), copy.update(q, v)
+    assert np.array_equal(a.mass_matrix(), b.mass_matrix()) and np.array_equal(a.gravity(), b.gravity())
+    bad = q.copy()
+    bad[3] = np.nan
+    with pytest.raises(InvalidStateError, match="q"):
+        copy.update(bad, v)
+
+
+@pytest.mark.parametrize("mode", ["numpy", "auto"])
+def test_update_finiteness_test_on_both_paths(monkeypatch, mode):
+    """The compiled test (x·0) and the numpy one (q·v) accept and refuse the same states."""
+    from compliant_hand.hand_model import jit
+
+    monkeypatch.setenv(jit.ENV, mode)
+    hand = HandModel.shadow_hand()
+    assert (hand._all_finite is None) == (mode == "numpy" or not jit.kernels_enabled())
+    q, v = hand.neutral(), np.zeros(hand.nv)
+    big = np.full(hand.nv, 1e200)  # finite, but q·v overflows: accepted
+    with np.errstate(over="ignore"):
+        hand.update(big, big)
+    assert np.array_equal(hand.v, big) and np.array_equal(hand.q, big)
+    for bad in (np.nan, np.inf, -np.inf):
+        for which in ("q", "v"):
+            x, y = q.copy(), v.copy()
+            (x if which == "q" else y)[5] = bad
+            with pytest.raises(InvalidStateError, match=which):
+                hand.update(x, y)

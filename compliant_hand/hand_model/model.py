@@ -41,6 +41,7 @@ from compliant_hand.hand_model.description import (
     Description,
     default_package_dirs,
 )
+from compliant_hand.hand_model.jit import compiled_entry, load_kernels
 from compliant_hand.hand_model.joint_data import JointData
 from compliant_hand.hand_model.loaders import describe, load_mujoco, load_urdf
 from compliant_hand.hand_model.validation import check_state, check_vector
@@ -143,7 +144,23 @@ class HandModel(JointData):
         self._zero_v = np.zeros(nv)
         self._zero_v.setflags(write=False)
         self._ref_data: pin.Data | None = None  # inertial_torque's own Data (made on first use)
+        self._bind_kernels()
         self._bind_data()
+
+    def _bind_kernels(self) -> None:
+        """The compiled finiteness test of :meth:`update` (None without numba: ``np.vdot``)."""
+        kern = load_kernels("compliant_hand.hand_model.kernels")
+        ro = _frombuffer(self._zero_v.tobytes())  # update's copies: read-only float64 vectors
+        self._all_finite = None if kern is None else compiled_entry(kern.all_finite, ro, ro)
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_all_finite"] = None  # a compiled entry point does not pickle: bound again on load
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_kernels()
 
     def _bind_data(self) -> None:
         """Cache views of data.M, data.g, data.C (each ``data.M`` builds a new array).
@@ -365,7 +382,8 @@ class HandModel(JointData):
             # no sum with such a term is); non-finite: check_state raises, an overflowing
             # q·v of finite entries passes its full checks.
             q, v = _frombuffer(q.tobytes()), _frombuffer(v.tobytes())
-            if not _isfinite(_vdot(q, v)):
+            finite = self._all_finite
+            if not (finite(q, v) if finite is not None else _isfinite(_vdot(q, v))):
                 q, v = check_state(q, v, self._nv)
         elif v is None:
             q, v = check_vector(q, self._nv, "q"), self._zero_v
