@@ -136,6 +136,10 @@ class ContactReadout:
                 f"ContactReadout.read: acc must be a float64 (2, >= {self._acc_shape[1]}) array (object, "
                 f"scenery) x regions and out a float64 vector of at least data.ncon = {ncon} entries"
             )
+        return self._read(data, acc, out)
+
+    def _read(self, data, acc: np.ndarray, out: np.ndarray) -> int:
+        """:meth:`read` with buffers known to be right (``ContactForceLog`` makes its own), ncon > 0."""
         con = data.contact
         if self._kernels is not None:
             return self._normal_forces(
@@ -305,10 +309,12 @@ class ContactForceLog:
         steps, forces = self._region, self._forces
         k, n = steps.n, forces.n
         acc = (steps.data if k < len(steps.data) else steps.room())[k]
-        ncon = self.readout.data.ncon
+        readout = self.readout
+        data = readout.data
+        ncon = data.ncon
         buf = forces.data if n + ncon <= len(forces.data) else forces.room(ncon)
-        if ncon:
-            forces.n = n + self.readout.read(acc, buf[n:])
+        if ncon:  # acc: a (2, n_regions) float64 row; buf[n:]: room for ncon more forces
+            forces.n = n + readout._read(data, acc, buf[n:])
         steps.n = k + 1
         self.current = acc
         return acc

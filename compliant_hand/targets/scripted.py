@@ -40,6 +40,7 @@ class TeleopTargets:
         self.mask = np.asarray(perturbed, dtype=bool)
         self.bias = rng.normal(0.0, teleop.bias_std, nv) * self.mask
         self._rng = rng
+        self.rate_hz = teleop.rate_hz  # camera frames per second
         self._frame = -1
         self._current = np.zeros(nv)
 
@@ -48,9 +49,9 @@ class TeleopTargets:
 
         Read-only: the same array is returned until the next camera frame (a new one then).
         """
-        frame = math.floor(t * self.teleop.rate_hz + 1e-9)
+        frame = math.floor(t * self.rate_hz + 1e-9)
         if frame != self._frame:
-            t_frame = frame / self.teleop.rate_hz
+            t_frame = frame / self.rate_hz
             noise = self._rng.normal(0.0, self.teleop.noise_std, self.bias.size) * self.mask
             current = self.reference(max(0.0, t_frame - self.teleop.latency)) + self.bias + noise
             current.setflags(write=False)
@@ -81,7 +82,10 @@ class ScriptedSource:
         )
 
     def __call__(self, t: float) -> np.ndarray:  # noqa: D102
-        return self._targets(t)
+        targets = self._targets
+        if math.floor(t * targets.rate_hz + 1e-9) == targets._frame:  # the same camera frame
+            return targets._current
+        return targets(t)
 
     def params(self) -> dict[str, Any]:  # noqa: D102
         return {"name": self.name, "seed": self.seed, **self.task.spec.teleop.as_dict()}
