@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import math
 import pstats
 import time
 import warnings
@@ -29,6 +30,7 @@ from compliant_hand.controllers.registry import make_controller
 from compliant_hand.rollout import LOG_EVERY, run_episode
 from compliant_hand.scenarios import make_task
 from compliant_hand.sim import hand_sim
+from compliant_hand.sim.contact import ContactForceLog
 
 CONTROLLERS = ("adaptive", "fixed", "position")
 
@@ -109,17 +111,18 @@ def stage_profile(task, seed: int) -> None:
 
     controller = make_controller("adaptive", task.hand)
     run_episode(task, controller, seed=seed)
-    t0 = pc()
-    run_episode(task, controller, seed=seed)
-    plain = pc() - t0
+    plain = math.inf
+    for _ in range(3):
+        t0 = pc()
+        run_episode(task, controller, seed=seed)
+        plain = min(plain, pc() - t0)
     sim = task.sim
     wrap(task, "apply_events", "scripted events")
+    wrap(controller.hand, "update_trusted", "model update (update_trusted)")
     wrap(controller, "compute", "controller.compute")
     wrap(sim, "step", "plant step (HandSim.step)")
     wrap(hand_sim.mujoco, "mj_step", "  of which mj_step")
-    readout = getattr(task, "contact_readout", None)
-    if readout is not None:
-        wrap(readout, "read", "contact forces, every step")
+    wrap(ContactForceLog, "add_step", "contact forces, every step")
     wrap(task, "contact_arrays", "contact records")
     for name in ("add_contacts", "sample", "arrays", "metrics", "meta"):
         wrap(rollout.EpisodeRecorder, name, f"recorder.{name}")

@@ -183,3 +183,14 @@ def test_trusted_update_in_the_loop_changes_nothing(monkeypatch):
     assert plain.metrics == hooked.metrics
     for key in plain.arrays:
         assert np.array_equal(plain.arrays[key], hooked.arrays[key]), key
+
+
+@pytest.mark.parametrize("task_name", ["grasp_ball", "turn_cap"])
+def test_reference_calls_equal_minimum_jerk(task_name):
+    from compliant_hand.scenarios.demonstrator import minimum_jerk
+
+    ref = make_task(task_name).reference
+    times = np.concatenate([np.linspace(-1.0, ref.times[-1] + 1.0, 4001), ref.times, np.arange(3000) * 1e-3])
+    for t in times:
+        assert np.array_equal(ref(float(t)), minimum_jerk(ref.times, ref.poses, float(t))), t
+    assert np.array_equal(ref(ref.times[1]), ref.poses[1])  # a key pose is reached exactly

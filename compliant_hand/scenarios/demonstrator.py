@@ -19,6 +19,7 @@ controller.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Mapping, Sequence
 
 import mujoco
@@ -316,11 +317,23 @@ def minimum_jerk(times: np.ndarray, poses: np.ndarray, t: float) -> np.ndarray:
 
 
 class Reference:
-    """The clean demonstrator reference q_ref(t) (nv,) [rad]."""
+    """The clean demonstrator reference q_ref(t) (nv,) [rad].
+
+    Calls give what :func:`minimum_jerk` gives, bit for bit, with the segment lookup and
+    the profile on Python floats (the recorder and the scripted source call it often).
+    """
 
     def __init__(self, times: np.ndarray, poses: np.ndarray):
         self.times, self.poses = np.asarray(times, float), np.asarray(poses, float)
+        self._t = self.times.tolist()
+        self._delta = self.poses[1:] - self.poses[:-1]  # poses[k + 1] − poses[k]
 
     def __call__(self, t: float) -> np.ndarray:
         """Reference at time ``t`` [s] (nv,) [rad]."""
-        return minimum_jerk(self.times, self.poses, t)
+        times = self._t
+        if not times[0] < t < times[-1]:  # held (also a NaN t: minimum_jerk's branches)
+            return minimum_jerk(self.times, self.poses, t)
+        k = bisect.bisect_right(times, t) - 1
+        tau = (t - times[k]) / (times[k + 1] - times[k])
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        return self.poses[k] + self._delta[k] * s
