@@ -69,6 +69,29 @@ def hand_normal_forces(geom, address, dim, efc_force, geom_info, pyramidal, acc,
     return n
 
 
+@njit(inline="always")
+def _local_force(efc_force, adr, d, mu, pyramidal):
+    """mj_contactForce's first three components (normal, tangent 1, tangent 2) of one contact.
+
+    ``mju_decodePyramid`` for a pyramidal cone (normal = the sum of the edge forces, tangent
+    j = (edge 2j − edge 2j+1)·μ_j), the elliptic rows as they are, the normal alone for a
+    frictionless contact.
+    """
+    f0 = f1 = f2 = 0.0
+    if not pyramidal:
+        f0 = efc_force[adr]
+        if d > 1:
+            f1, f2 = efc_force[adr + 1], efc_force[adr + 2]
+    elif d == 1:
+        f0 = efc_force[adr]
+    else:
+        for k in range(2 * (d - 1)):
+            f0 += efc_force[adr + k]
+        f1 = (efc_force[adr] - efc_force[adr + 1]) * mu[0]
+        f2 = (efc_force[adr + 2] - efc_force[adr + 3]) * mu[1]
+    return f0, f1, f2
+
+
 @njit(cache=True, nogil=True)
 def hand_contact_records(
     geom, address, dim, friction, efc_force, geom_body, is_hand, pyramidal, idx, ints, first, local
@@ -85,19 +108,7 @@ def hand_contact_records(
         b1, b2 = geom_body[g1], geom_body[g2]
         if is_hand[b1] == is_hand[b2] or address[i] < 0:
             continue
-        adr, d = address[i], dim[i]
-        f0 = f1 = f2 = 0.0
-        if not pyramidal:
-            f0 = efc_force[adr]
-            if d > 1:
-                f1, f2 = efc_force[adr + 1], efc_force[adr + 2]
-        elif d == 1:
-            f0 = efc_force[adr]
-        else:
-            for k in range(2 * (d - 1)):
-                f0 += efc_force[adr + k]
-            f1 = (efc_force[adr] - efc_force[adr + 1]) * friction[i, 0]
-            f2 = (efc_force[adr + 2] - efc_force[adr + 3]) * friction[i, 1]
+        f0, f1, f2 = _local_force(efc_force, address[i], dim[i], friction[i], pyramidal)
         idx[n], first[n] = i, is_hand[b1]
         local[n, 0], local[n, 1], local[n, 2] = f0, f1, f2
         if is_hand[b1]:
@@ -123,19 +134,7 @@ def hand_contact_arrays(geom, address, dim, friction, frame, pos, efc_force, geo
         g1, g2 = geom[i, 0], geom[i, 1]
         if is_hand[g1] == is_hand[g2] or address[i] < 0:
             continue
-        adr, d = address[i], dim[i]
-        f0 = f1 = f2 = 0.0
-        if not pyramidal:
-            f0 = efc_force[adr]
-            if d > 1:
-                f1, f2 = efc_force[adr + 1], efc_force[adr + 2]
-        elif d == 1:
-            f0 = efc_force[adr]
-        else:
-            for k in range(2 * (d - 1)):
-                f0 += efc_force[adr + k]
-            f1 = (efc_force[adr] - efc_force[adr + 1]) * friction[i, 0]
-            f2 = (efc_force[adr + 2] - efc_force[adr + 3]) * friction[i, 1]
+        f0, f1, f2 = _local_force(efc_force, address[i], dim[i], friction[i], pyramidal)
         sign = 1.0 if is_hand[g1] else -1.0
         hg, og = (g1, g2) if is_hand[g1] else (g2, g1)
         ints[n, 0], ints[n, 1], ints[n, 2], ints[n, 3] = body[hg], body[og], hg, og
