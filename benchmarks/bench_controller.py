@@ -17,6 +17,7 @@ Usage: python benchmarks/bench_controller.py [--calls 10000] [--rounds 5] [--com
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -86,9 +87,14 @@ def stage_fns(ctrl: AdaptiveImpedanceController, x: Inputs) -> dict:
     e, eps = qh - flt.filter(x.q_des, DT), vh + ctrl.pi * (qh - x.q_des)
     tau_m = hand.gravity()
 
+    finite = hand._all_finite  # what HandModel.update checks before Pinocchio runs (its fast path)
+
     def validation():
-        check_state(q, v, nv)
-        flt._numeric(x.q_des, "q_des")
+        qc, vc = np.frombuffer(q.tobytes()), np.frombuffer(v.tobytes())  # its read-only copies
+        if not (finite(qc, vc) if finite is not None else math.isfinite(np.vdot(qc, vc))):
+            check_state(qc, vc, nv)
+        if not (type(x.q_des) is np.ndarray and x.q_des.dtype == np.float64 and x.q_des.shape == (nv,)):
+            flt._numeric(x.q_des, "q_des")
 
     def model_update():
         hand.update_trusted(qh, vh)
