@@ -42,6 +42,7 @@ CONFIGS = {
     "adaptive_frozen_phase": (AdaptiveImpedanceController, {"freeze_phase": True, "tau_model": "none"}),
     "fixed": (FixedImpedanceController, {}),
     "fixed_friction": (FixedImpedanceController, {"tau_model": "joint_friction"}),
+    "fixed_refdyn": (FixedImpedanceController, {"tau_model": "reference_dynamics"}),
     "position": (PositionController, {}),
 }
 
@@ -97,7 +98,7 @@ def test_kernel_controllers_equal_the_numpy_reference(shadow, pendulum, monkeypa
     assert fast.counters()["saturated"] > 0  # the saturation branch ran
 
 
-@pytest.mark.parametrize("name", ["adaptive", "fixed"])
+@pytest.mark.parametrize("name", ["adaptive", "fixed", "adaptive_refdyn", "fixed_refdyn"])
 def test_fused_step_across_basis_blocks_equals_numpy_and_keeps_every_output(pendulum, monkeypatch, name):
     """Past the end of a basis block and a dt change (the compiled step asks for the next block);
     every ControlOutput handed out stays as it was while later steps run."""
@@ -119,6 +120,38 @@ def test_fused_step_across_basis_blocks_equals_numpy_and_keeps_every_output(pend
     if hasattr(ref, "theta"):
         assert np.array_equal(ref.theta, fast.theta) and ref.phase == fast.phase
         assert ref.basis.t == fast.basis.t and np.array_equal(ref.basis.g, fast.basis.g)
+
+
+@pytest.mark.parametrize("name", ["adaptive_refdyn", "fixed_refdyn"])
+def test_reference_dynamics_step_is_compiled_and_falls_back_with_v_des_or_a_des(shadow, monkeypatch, name):
+    """Without v_des and a_des the reference step runs its two kernels around the RNEA passes;
+    with either the model term runs in Python; both give the numpy reference's numbers."""
+    cls, kw = CONFIGS[name]
+    hand = shadow.hand
+    ref = build(monkeypatch, "numpy", cls, hand, **kw)
+    fast = build(monkeypatch, "auto", cls, hand, **kw)
+    assert fast._fused == fast._reference_fused
+    rng = np.random.default_rng(3)
+    calls = {"n": 0}
+    original = fast._reference_fused
+
+    def counted(*args):
+        calls["n"] += 1
+        return original(*args)
+
+    fast._fused = fast._ready = counted
+    for k, (q, v, target, dt, fresh) in enumerate(sequence(hand, rng, 300)):
+        extra = {}
+        if k % 3 == 1:
+            extra["a_des"] = rng.normal(size=hand.nv)
+        elif k % 3 == 2:
+            extra["v_des"] = 0.1 * rng.normal(size=hand.nv)
+        a = ref.compute(q, v, target, dt, fresh=fresh, **extra)
+        b = fast.compute(q, v, target, dt, fresh=fresh, **extra)
+        for field, x, y in zip(a._fields, a, b, strict=True):
+            assert np.array_equal(x, y), (k, field)
+    assert calls["n"] == 100  # the steps without v_des and a_des
+    assert ref.counters() == fast.counters()
 
 
 def test_the_watchdog_branches_ran_in_the_comparison(shadow, monkeypatch):

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from compliant_hand.controllers import layout as L
+from compliant_hand.controllers.model_terms import ReferenceDynamics
 from compliant_hand.controllers.outputs import ControlOutput
 from compliant_hand.hand_model.jit import compiled_entry
 
@@ -50,6 +51,7 @@ class CompiledStep:
     _fused: Any
     _gravity_term: bool
     _builtin_term: bool
+    model_term: Any
     _none: np.ndarray
     _constant_gains: Any
     _step_kernel: Any
@@ -139,6 +141,48 @@ class CompiledStep:
         self._entry_M = M
         return self._entry(raw, dt, code, q, v, M, *rest)
 
+    def _reference_fused(self, raw, dt, code, q, v, M):
+        """The whole step with ``tau_model="reference_dynamics"`` (no v_des, no a_des), compiled.
+
+        The front kernel (filter ... watchdog) also forms the RNEA inputs the model term would
+        (:func:`~compliant_hand.controllers.kernels.reference_front`), Pinocchio runs the two
+        passes (:meth:`HandModel.inertial_torque`), the back kernel the phase, law and torque.
+        """
+        out, sat, ref = _empty(self._out_shape), _empty(self.nv, _BOOL), self._ref_rows
+        if M is not self._ref_M:
+            self._bind_reference(M)
+        front, back = self._ref_entries
+        A, B = self._A, self._B
+        cost = front(raw, dt, code, q, v, M, A, B, out, ref)
+        hand = self.hand
+        r1, r2 = hand._rnea_pair(ref[0], ref[1], ref[2])  # M q̈_r + C q̇_r = r1 − r2 (+ g in back)
+        while not back(dt, v, M, r1, r2, hand._gv, A, B, out, sat):  # g: compute checked the model
+            if self._cst[_STATUS] != L.STATUS_FILL:
+                self._nonfinite(hand.q)
+            self.basis._fill(dt)  # the basis block ran out: the next one, again
+        if self._ref_constant and self._cst[_STATUS] != L.STATUS_SCALED:
+            gains = self._constant_gains
+        else:
+            gains = out[_K], out[_D], out[_FF]
+        tau_m = out[_TAU_M]
+        return _new_output(ControlOutput, (out[_TAU], *gains, cost, tau_m, out[_TARGET], sat, out[_RAW]))
+
+    def _bind_reference(self, M) -> None:
+        """The entry points of the reference step's two kernels for these arrays (see :meth:`_bind_step`)."""
+        kern, z = self._kernels, self._zeros
+        back = kern.constant_back if self._ref_constant else kern.adaptive_back
+        out, sat = _empty(self._out_shape), _empty(self.nv, _BOOL)
+        A, B, rows = self._A, self._B, self._ref_rows
+        front = compiled_entry(kern.reference_front, z, 0.0, 0, z, z, M, A, B, out, rows, any_layout=_ANY[:3])
+        back = compiled_entry(back, 0.0, z, M, z, z, z, A, B, out, sat, any_layout=(1, 3, 4, 5))
+        self._ref_entries = front, back
+        self._ref_M = M
+
+    def _enable_reference(self, constant: bool) -> None:
+        """Use the compiled reference-dynamics step (a ReferenceDynamics term, kernels running)."""
+        self._fused, self._ref_rows, self._ref_M = self._reference_fused, np.empty((3, self.nv)), None
+        self._ref_constant = constant  # constant gains (their back kernel, shared gain arrays)
+
     def _enable_constant_fast(self, owner: Any) -> None:
         """Use the compiled constant law when kernels run and ``owner``'s hooks are not overridden."""
         cls: Any = type(self)
@@ -148,6 +192,8 @@ class CompiledStep:
             self._fast = self._constant_fast
             if self._builtin_term:
                 self._fused, self._step_kernel = self._constant_fused, self._kernels.constant_step
+            elif type(self.model_term) is ReferenceDynamics:  # compiled around two RNEA passes
+                self._enable_reference(constant=True)
 
     def _adaptive_fast(self, tau_m, e, e_dot, eps, dt, M, out, sat):
         """:meth:`advance`, :meth:`gains`, the watchdog scale and the torque, compiled (same numbers)."""
@@ -184,3 +230,5 @@ class CompiledStep:
             self._fast = self._adaptive_fast
             if self._builtin_term:
                 self._fused, self._step_kernel = self._adaptive_fused, self._kernels.adaptive_step
+            elif type(self.model_term) is ReferenceDynamics:
+                self._enable_reference(constant=False)

@@ -301,7 +301,7 @@ class Controller(CompiledStep, ABC):
         if not self._started:
             self.reset(hand.q)
         fused = self._ready  # everything in one compiled call (the hot path)
-        if fused is not None and v_des is None:
+        if fused is not None and v_des is None and (a_des is None or self._builtin_term):
             if type(q_des) is not _ND or q_des.dtype is not _F64 or q_des.shape != self._shape:
                 q_des = self.target_filter._numeric(q_des, "q_des")
             return fused(q_des, dt, -1 if fresh is None else 1 if fresh else 0, hand.q, hand.v, M)
@@ -320,7 +320,7 @@ class Controller(CompiledStep, ABC):
             v_d = None if v_des is None else flt.filter_velocity(v_des)
             e_dot = v if v_d is None else v - v_d
             code = -1 if fresh is None else int(bool(fresh))
-            if self._fused is not None:  # everything in one call (v_des given)
+            if self._fused is not None and self._builtin_term:  # everything in one call (v_des given)
                 return self._fused(raw, dt, code, q, e_dot, M)
             out = np.empty((L.OUT_ROWS, self.nv))
             cost = kern.control_errors(raw, dt, code, flt._buf, flt._fs, flt._st, q, e_dot, self.pi, M, out)

@@ -15,9 +15,14 @@ the owning modules); the kernels update them in place. The whole-step kernels
 (:func:`adaptive_step`, :func:`constant_step`) take a controller's whole state as one array,
 the arena of :func:`~compliant_hand.controllers.layout.arena_offsets`, use its scratch rows
 instead of allocating, and return J_e, or NaN with a status in ``CS_STATUS`` (layout
-``STATUS_*``). The layout constants are compiled in: numba's cache follows this file only,
-so a change of layout.py alone needs the cache cleared. Imported only when
+``STATUS_*``). :func:`reference_front` and :func:`adaptive_back`/:func:`constant_back` are
+the two halves of a step around the RNEA passes of ``tau_model="reference_dynamics"``.
+The layout constants are compiled in: numba's cache follows this file only, so a change of
+layout.py alone needs the cache cleared. Imported only when
 :func:`~compliant_hand.hand_model.jit.kernels_enabled`.
+
+The module is one idea, the compiled control step, and stays one file for that cache: a
+kernel cached from another file would not see a change of the helpers it inlines from here.
 """
 
 from __future__ import annotations
@@ -366,6 +371,36 @@ def _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out):  # noqa: E741
     return cost, wst[L.WS_ACTIVE] == 1
 
 
+@njit(inline="always")
+def _serve_basis(A, S, I, dt, nv, nb, th):  # noqa: E741
+    """The phase step: g (N,) from the arena's basis block, or None (CS_STATUS = STATUS_FILL)."""
+    pos, g0 = I[L.I_BASIS[0] : L.I_BASIS[1]], th + 9 * nv * nb  # the basis cursor, the block
+    if pos[L.B_FROZEN] == 1:  # the current g: the block's last step served, or G[0] at cursor 0
+        row = pos[L.B_NEXT] - 1 if pos[L.B_NEXT] > 0 else 0
+        return A[g0 + row * nb : g0 + (row + 1) * nb], True
+    k = pos[L.B_NEXT]
+    if k == pos[L.B_SIZE] or dt != S[L.S_BASIS_DT]:
+        I[L.I_CONTROL[0] + L.CS_STATUS] = L.STATUS_FILL
+        return A[g0 : g0 + nb], False
+    pos[L.B_NEXT] = k + 1
+    return A[g0 + k * nb : g0 + (k + 1) * nb], True
+
+
+@njit(inline="always")
+def _adaptive_tail(dt, e_dot, M, g, A, R, S, I, B, th, active, out, sat):  # noqa: E741
+    """The adaptive law and the torque after the front (τ_model in out[O_TAU_M]); False if non-finite."""
+    nv = e_dot.shape[0]
+    nb = I[L.I_STEP[0] + L.STEP_NB]
+    TH = A[th : th + 9 * nv * nb].reshape((3, 3, nv, nb))
+    pj = R[L.R_ADAPTIVE[0] : L.R_ADAPTIVE[1]].reshape((L.ADAPTIVE_BLOCKS, 3, nv))
+    afs, aflags = S[L.S_ADAPTIVE[0] : L.S_ADAPTIVE[1]], I[L.I_ADAPTIVE[0] : L.I_ADAPTIVE[1]]
+    stale = I[L.I_FILTER[0] + L.ST_STALE] == 1
+    scale, cbuf = R[L.R_WATCHDOG[0] + L.W_SCALE], R[L.R_CONTROL[0] : L.R_CONTROL[1]]
+    cst = I[L.I_CONTROL[0] : L.I_CONTROL[1]]
+    return adaptive_law(out[L.O_TAU_M], out[L.O_E], e_dot, out[L.O_EPS], dt, M, g, TH, pj, afs, aflags, stale,
+                        scale, B[1], active, cbuf, cst, out, sat)  # fmt: skip
+
+
 @njit(cache=True, nogil=True)
 def adaptive_step(raw, dt, fresh, q, e_dot, M, gsrc, A, B, out, sat):
     """One whole step of the adaptive controller with a built-in τ_model (``gsrc``: g(q) or 0).
@@ -376,27 +411,11 @@ def adaptive_step(raw, dt, fresh, q, e_dot, M, gsrc, A, B, out, sat):
     """
     nv = q.shape[0]
     R, S, I, th = _arena(A, nv)  # noqa: E741
-    cst = I[L.I_CONTROL[0] : L.I_CONTROL[1]]
-    nb = I[L.I_STEP[0] + L.STEP_NB]
-    TH = A[th : th + 9 * nv * nb].reshape((3, 3, nv, nb))
-    pos, g0 = I[L.I_BASIS[0] : L.I_BASIS[1]], th + 9 * nv * nb  # the basis cursor, the block
-    if pos[L.B_FROZEN] == 1:  # the current g: the block's last step served, or G[0] at cursor 0
-        row = pos[L.B_NEXT] - 1 if pos[L.B_NEXT] > 0 else 0
-        g = A[g0 + row * nb : g0 + (row + 1) * nb]
-    else:
-        k = pos[L.B_NEXT]
-        if k == pos[L.B_SIZE] or dt != S[L.S_BASIS_DT]:
-            cst[L.CS_STATUS] = L.STATUS_FILL
-            return math.nan
-        pos[L.B_NEXT] = k + 1
-        g = A[g0 + k * nb : g0 + (k + 1) * nb]
+    g, ok = _serve_basis(A, S, I, dt, nv, I[L.I_STEP[0] + L.STEP_NB], th)
+    if not ok:
+        return math.nan
     cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out)
-    pj = R[L.R_ADAPTIVE[0] : L.R_ADAPTIVE[1]].reshape((L.ADAPTIVE_BLOCKS, 3, nv))
-    afs, aflags = S[L.S_ADAPTIVE[0] : L.S_ADAPTIVE[1]], I[L.I_ADAPTIVE[0] : L.I_ADAPTIVE[1]]
-    stale = I[L.I_FILTER[0] + L.ST_STALE] == 1
-    scale, cbuf = R[L.R_WATCHDOG[0] + L.W_SCALE], R[L.R_CONTROL[0] : L.R_CONTROL[1]]
-    if adaptive_law(out[L.O_TAU_M], out[L.O_E], e_dot, out[L.O_EPS], dt, M, g, TH, pj, afs, aflags, stale,
-                    scale, B[1], active, cbuf, cst, out, sat):  # fmt: skip
+    if _adaptive_tail(dt, e_dot, M, g, A, R, S, I, B, th, active, out, sat):
         return cost
     return math.nan
 
@@ -410,13 +429,79 @@ def constant_step(raw, dt, fresh, q, e_dot, M, gsrc, A, B, out, sat):
     """
     R, S, I, _ = _arena(A, q.shape[0])  # noqa: E741
     cost, active = _front(raw, dt, fresh, q, e_dot, M, gsrc, R, S, I, B, out)
+    if _constant_tail(e_dot, R, I, active, out, sat):
+        return cost
+    return math.nan
+
+
+@njit(inline="always")
+def _constant_tail(e_dot, R, I, active, out, sat):  # noqa: E741
+    """The constant-gain law and the torque after the front; False if non-finite."""
     gains, scale = R[L.R_GAINS[0] : L.R_GAINS[1]], R[L.R_WATCHDOG[0] + L.W_SCALE]
     cbuf, cst = R[L.R_CONTROL[0] : L.R_CONTROL[1]], I[L.I_CONTROL[0] : L.I_CONTROL[1]]
     if not constant_law(out[L.O_TAU_M], gains, out[L.O_E], e_dot, scale, active, cbuf, cst, out, sat):
-        return math.nan
+        return False
     if active:
         cst[L.CS_STATUS] = L.STATUS_SCALED
+    return True
+
+
+@njit(cache=True, nogil=True)
+def reference_front(raw, dt, fresh, q, v, M, A, B, out, ref):
+    """The first half of a step with ``τ_model = "reference_dynamics"`` (no v_des, no a_des).
+
+    Filter, e, ε, J_e and the watchdog (as :func:`adaptive_step`'s front), then the RNEA
+    inputs of :meth:`HandModel.inertial_torque` for ``w = q̇_r = −π e`` and ``a = q̈_r = −π q̇``
+    as :class:`~compliant_hand.controllers.model_terms.ReferenceDynamics` forms them:
+    ``ref[0] = (v + w)/2``, ``ref[1] = ref[0] − w``, ``ref[2] = a``. Returns J_e.
+    """
+    nv = q.shape[0]
+    R, S, I, _ = _arena(A, nv)  # noqa: E741
+    cost, _ = _front(raw, dt, fresh, q, v, M, out[L.O_TAU_M], R, S, I, B, out)
+    pi, e = R[L.R_PI], out[L.O_E]
+    for i in range(nv):
+        w = -pi[i] * e[i]
+        vp = v[i] + w
+        vp *= 0.5
+        ref[0, i] = vp
+        ref[1, i] = vp - w
+        ref[2, i] = -pi[i] * v[i]
     return cost
+
+
+@njit(inline="always")
+def _reference_term(out, r1, r2, g):  # numpy's tau = r1; tau -= r2; tau += g, elementwise
+    for i in range(out.shape[0]):
+        out[i] = (r1[i] - r2[i]) + g[i]
+
+
+@njit(cache=True, nogil=True)
+def adaptive_back(dt, v, M, r1, r2, g_q, A, B, out, sat):
+    """The second half: τ_model = ``(r1 − r2) + g_q`` into out[O_TAU_M], the phase, the law, the torque.
+
+    ``r1``, ``r2``: the two RNEA passes of :meth:`HandModel.inertial_torque`, so τ_model is
+    what :class:`~compliant_hand.controllers.model_terms.ReferenceDynamics` returns.
+
+    True when done; False with CS_STATUS = STATUS_FILL (fill the basis block, call again)
+    or STATUS_NONFINITE.
+    """
+    nv = v.shape[0]
+    R, S, I, th = _arena(A, nv)  # noqa: E741
+    g, ok = _serve_basis(A, S, I, dt, nv, I[L.I_STEP[0] + L.STEP_NB], th)
+    if not ok:
+        return False
+    _reference_term(out[L.O_TAU_M], r1, r2, g_q)
+    active = I[L.I_STEP[0] + L.STEP_HAS_WD] == 1 and I[L.I_WATCHDOG[0] + L.WS_ACTIVE] == 1
+    return _adaptive_tail(dt, v, M, g, A, R, S, I, B, th, active, out, sat)
+
+
+@njit(cache=True, nogil=True)
+def constant_back(dt, v, M, r1, r2, g_q, A, B, out, sat):
+    """The second half for constant gains: τ_model = ``(r1 − r2) + g_q``, the law, the torque."""
+    R, S, I, _ = _arena(A, v.shape[0])  # noqa: E741
+    _reference_term(out[L.O_TAU_M], r1, r2, g_q)
+    active = I[L.I_STEP[0] + L.STEP_HAS_WD] == 1 and I[L.I_WATCHDOG[0] + L.WS_ACTIVE] == 1
+    return _constant_tail(v, R, I, active, out, sat)
 
 
 @njit(cache=True, nogil=True)

@@ -522,15 +522,23 @@ class HandModel(JointData):
         """:meth:`inertial_torque` trusting ``a``, ``w``: float64 (nv,) arrays (a new array)."""
         if not self._updated:
             self._require_update()
+        vp = self._v + w
+        vp *= 0.5  # (v + w)/2
+        return self._rnea_difference(vp, vp - w, a)
+
+    def _rnea_difference(self, vp: np.ndarray, vm: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``rnea(q, vp, a) − rnea(q, vm, 0)`` at the last update's q (a new array); trusted inputs."""
+        r1, r2 = self._rnea_pair(vp, vm, a)
+        r1 -= r2
+        return r1
+
+    def _rnea_pair(self, vp: np.ndarray, vm: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``rnea(q, vp, a)`` (M a + Q(vp) + g) and ``rnea(q, vm, 0)`` (Q(vm) + g): new arrays."""
         data = self._ref_data
         if data is None:
             data = self._ref_data = self.model.createData()
         model, q = self.model, self._q
-        vp = self._v + w
-        vp *= 0.5  # (v + w)/2
-        tau = _rnea(model, data, q, vp, a)  # M a + Q(vp) + g, a fresh array
-        tau -= _rnea(model, data, q, vp - w, self._zero_v)  # − Q((v − w)/2) − g
-        return tau
+        return _rnea(model, data, q, vp, a), _rnea(model, data, q, vm, self._zero_v)
 
     def _forward_kinematics(self) -> None:
         self._require_update()
