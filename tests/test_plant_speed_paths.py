@@ -39,7 +39,7 @@ def _drive(task, steps: int, every: int):
 
 
 @pytest.mark.parametrize("cone", ["pyramidal", "elliptic"])
-@pytest.mark.parametrize("task_name", ["grasp_cube", "turn_cap"])
+@pytest.mark.parametrize("task_name", ["grasp_cube", "turn_cap", "touch_mouse"])
 def test_contact_arrays_kernel_equals_numpy_reference(task_name, cone):
     task = make_task(task_name)
     model = task.sim.model
@@ -48,13 +48,14 @@ def test_contact_arrays_kernel_equals_numpy_reference(task_name, cone):
     readout = ContactReadout(model, task.sim.data, task._is_hand_body, task.body_region, task.is_object)
     assert readout._kernels is not None
     compared = 0
-    for _, _, _ in _drive(task, 2500, 5):
+    for _, _, _ in _drive(task, int(task.spec.duration * 1000), 1):
         fast, ref = readout.arrays(), readout._arrays_numpy()
         if ref is None:
             assert fast is None
             continue
         for name, a, b in zip(ContactArrays._fields, fast, ref, strict=True):
-            assert a.shape == b.shape and np.array_equal(a, b), name
+            a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+            assert a.shape == b.shape and a.tobytes() == b.tobytes(), name  # bits: the sign of zero too
         compared += 1
     assert compared > 100  # the fingers did touch something
 
@@ -194,3 +195,24 @@ def test_reference_calls_equal_minimum_jerk(task_name):
     for t in times:
         assert np.array_equal(ref(float(t)), minimum_jerk(ref.times, ref.poses, float(t))), t
     assert np.array_equal(ref(ref.times[1]), ref.poses[1])  # a key pose is reached exactly
+
+
+def test_contact_arrays_kernel_gives_einsums_zero_signs():
+    """A contact without force whose frame column is all negative: einsum's sum starts at +0."""
+    from compliant_hand.sim import kernels
+
+    frame = np.array([[-0.6, -0.8, -0.0, -0.8, -0.6, -0.0, -0.0, -0.0, -1.0]])  # rows: normal, t1, t2
+    geom = np.array([[0, 1]], dtype=np.int32)
+    address, dim = np.array([0], dtype=np.int32), np.array([3], dtype=np.int32)
+    friction, pos = np.ones((1, 5)), np.zeros((1, 3))
+    efc_force = np.zeros(4)
+    geom_info = np.array([[0, 1], [1, 0], [0, -1], [0, 1]], dtype=np.int64)  # geom 0: hand, geom 1: object
+    ints, vec, fn = np.empty((1, 4), dtype=np.int64), np.empty((3, 1, 3)), np.empty(1)
+    for pyramidal in (1, 0):
+        n = kernels.hand_contact_arrays(
+            geom, address, dim, friction, frame, pos, efc_force, geom_info, pyramidal, ints, vec[0], vec[1],
+            vec[2], fn,
+        )  # fmt: skip
+        assert n == 1
+        expected = np.einsum("kji,kj->ki", frame.reshape(-1, 3, 3), np.zeros((1, 3)))
+        assert vec[2].tobytes() == expected.tobytes()  # +0.0, not -0.0

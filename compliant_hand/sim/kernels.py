@@ -141,7 +141,8 @@ def hand_contact_arrays(geom, address, dim, friction, frame, pos, efc_force, geo
         for c in range(3):
             position[n, c] = pos[i, c]
             normal[n, c] = frame[i, c] * sign
-            w = frame[i, c] * f0
+            w = 0.0  # einsum's sum starts at +0 (so a zero force has einsum's sign)
+            w += frame[i, c] * f0
             w += frame[i, 3 + c] * f1
             w += frame[i, 6 + c] * f2
             force[n, c] = w * sign
