@@ -35,14 +35,18 @@ class TeleopTargets:
     """
 
     def __init__(self, reference: Reference, teleop: Teleop, seed: int, nv: int, perturbed: np.ndarray):
-        self.reference, self.teleop = reference, teleop
-        rng = np.random.default_rng(seed)
+        self.reference, self.teleop, self.seed, self.nv = reference, teleop, int(seed), nv
         self.mask = np.asarray(perturbed, dtype=bool)
-        self.bias = rng.normal(0.0, teleop.bias_std, nv) * self.mask
-        self._rng = rng
         self.rate_hz = teleop.rate_hz  # camera frames per second
+        self.restart()
+
+    def restart(self) -> None:
+        """Start the stream of ``seed`` again: the same bias, the same noise frame by frame."""
+        rng = np.random.default_rng(self.seed)
+        self.bias = rng.normal(0.0, self.teleop.bias_std, self.nv) * self.mask
+        self._rng = rng
         self._frame = -1
-        self._current = np.zeros(nv)
+        self._current = np.zeros(self.nv)
 
     def __call__(self, t: float) -> np.ndarray:
         """Target at time ``t`` [s] (nv,) [rad]: the latest camera frame's perturbed reference.
@@ -59,7 +63,7 @@ class TeleopTargets:
         return self._current
 
 
-class ScriptedSource:
+class ScriptedSource(TeleopTargets):
     """The task's TeachNet-like demonstrator stream for one trial seed.
 
     Args:
@@ -72,20 +76,11 @@ class ScriptedSource:
     name = "scripted"
 
     def __init__(self, task, seed: int = 0):
-        self.task, self.seed = task, int(seed)
-        self.reset()
+        super().__init__(task.reference, task.spec.teleop, seed, task.hand.nv, task.perturbed_joints)
+        self.task = task
 
     def reset(self) -> None:  # noqa: D102
-        task = self.task
-        self._targets = TeleopTargets(
-            task.reference, task.spec.teleop, self.seed, task.hand.nv, task.perturbed_joints
-        )
-
-    def __call__(self, t: float) -> np.ndarray:  # noqa: D102
-        targets = self._targets
-        if math.floor(t * targets.rate_hz + 1e-9) == targets._frame:  # the same camera frame
-            return targets._current
-        return targets(t)
+        self.restart()
 
     def params(self) -> dict[str, Any]:  # noqa: D102
         return {"name": self.name, "seed": self.seed, **self.task.spec.teleop.as_dict()}
