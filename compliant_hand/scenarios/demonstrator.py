@@ -311,8 +311,7 @@ def minimum_jerk(times: np.ndarray, poses: np.ndarray, t: float) -> np.ndarray:
     if t >= times[-1]:
         return poses[-1].copy()
     k = int(np.searchsorted(times, t, side="right")) - 1
-    tau = (t - times[k]) / (times[k + 1] - times[k])
-    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    s = minimum_jerk_fraction((t - times[k]) / (times[k + 1] - times[k]))
     return poses[k] + (poses[k + 1] - poses[k]) * s
 
 
@@ -334,6 +333,5 @@ class Reference:
         if not times[0] < t < times[-1]:  # held (also a NaN t: minimum_jerk's branches)
             return minimum_jerk(self.times, self.poses, t)
         k = bisect.bisect_right(times, t) - 1
-        tau = (t - times[k]) / (times[k + 1] - times[k])
-        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        s = minimum_jerk_fraction((t - times[k]) / (times[k + 1] - times[k]))
         return self.poses[k] + self._delta[k] * s
