@@ -388,8 +388,9 @@ def test_update_finiteness_test_on_both_paths(monkeypatch, mode):
 
     monkeypatch.setenv(jit.ENV, mode)
     hand = HandModel.shadow_hand()
-    assert (hand._all_finite is None) == (mode == "numpy" or not jit.kernels_enabled())
     q, v = hand.neutral(), np.zeros(hand.nv)
+    hand.update(q, v)  # binds the test
+    assert (hand._all_finite is None) == (mode == "numpy" or not jit.kernels_enabled())
     big = np.full(hand.nv, 1e200)  # finite, but q·v overflows: accepted
     with np.errstate(over="ignore"):
         hand.update(big, big)
