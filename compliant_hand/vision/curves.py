@@ -51,13 +51,7 @@ def plot(results: dict[str, dict], prefix: str | Path, title: str = "") -> list[
         ax.set_xlim(0, 0.4)
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        ax.set_title(title, fontsize=8)
-        fig.tight_layout()
-        path = prefix.parent / f"{prefix.name}_{key}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_finish(plt, fig, ax, title, prefix.parent / f"{prefix.name}_{key}.png"))
     fig, ax = plt.subplots(figsize=(9, 3.4))
     x = np.arange(len(TEACHNET_JOINTS))
     w = 0.8 / max(1, len(results))
@@ -71,11 +65,15 @@ def plot(results: dict[str, dict], prefix: str | Path, title: str = "") -> list[
     ax.set_xticks(x, [j.replace("rh_", "") for j in TEACHNET_JOINTS], rotation=60, fontsize=7)
     ax.set_ylabel("mean |error| [rad]")
     ax.grid(alpha=0.3, axis="y")
+    paths.append(_finish(plt, fig, ax, title, prefix.parent / f"{prefix.name}_per_joint.png"))
+    return paths
+
+
+def _finish(plt, fig, ax, title: str, path: Path) -> Path:
+    """Legend and title, then write ``path`` and close the figure."""
     ax.legend(fontsize=7)
     ax.set_title(title, fontsize=8)
     fig.tight_layout()
-    path = prefix.parent / f"{prefix.name}_per_joint.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    paths.append(path)
-    return paths
+    return path

@@ -225,41 +225,32 @@ def _coloured_copy(task):
     return model
 
 
-def _add_sphere(scene, pos, radius, rgba) -> None:
+def _add_geom(scene, kind, size, pos, rgba):
+    """Initialise the scene's next free geom (a decoration); None when the scene is full."""
     import mujoco
 
     if scene.ngeom >= scene.maxgeom:
-        return
+        return None
     g = scene.geoms[scene.ngeom]
-    mujoco.mjv_initGeom(
-        g,
-        mujoco.mjtGeom.mjGEOM_SPHERE,
-        np.full(3, radius),
-        np.asarray(pos, float),
-        np.eye(3).ravel(),
-        np.asarray(rgba, np.float32),
-    )
+    mujoco.mjv_initGeom(g, kind, size, pos, np.eye(3).ravel(), np.asarray(rgba, np.float32))
     scene.ngeom += 1
+    return g
+
+
+def _add_sphere(scene, pos, radius, rgba) -> None:
+    import mujoco
+
+    _add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radius), np.asarray(pos, float), rgba)
 
 
 def _add_arrow(scene, start, end, rgba) -> None:
     import mujoco
 
-    if scene.ngeom >= scene.maxgeom:
-        return
-    g = scene.geoms[scene.ngeom]
-    mujoco.mjv_initGeom(
-        g,
-        mujoco.mjtGeom.mjGEOM_ARROW,
-        np.zeros(3),
-        np.zeros(3),
-        np.eye(3).ravel(),
-        np.asarray(rgba, np.float32),
-    )
-    mujoco.mjv_connector(
-        g, mujoco.mjtGeom.mjGEOM_ARROW, 0.003, np.asarray(start, float), np.asarray(end, float)
-    )
-    scene.ngeom += 1
+    g = _add_geom(scene, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), rgba)
+    if g is not None:
+        mujoco.mjv_connector(
+            g, mujoco.mjtGeom.mjGEOM_ARROW, 0.003, np.asarray(start, float), np.asarray(end, float)
+        )
 
 
 def compose(title: str, frames: Sequence[Frame], phases: Sequence[str] = ()) -> object:
