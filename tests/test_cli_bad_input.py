@@ -97,6 +97,13 @@ def test_replay_html_below_a_file_or_on_a_folder(capsys, files, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_render_out_must_be_a_png_file(capsys, files, tmp_path):
+    _refused(capsys, ["render", "grasp_cube", "--out", str(tmp_path / "sheet")], "--out", "name a .png file")
+    _refused(capsys, ["render", "grasp_cube", "--out", str(tmp_path)], "--out", "is a folder")
+    _refused(capsys, ["render", "grasp_cube", "--out", f"{files['file']}/s.png"], "--out", "is a file")
+    assert list(tmp_path.iterdir()) == []
+
+
 # ---------------------------------------------------------------------------- counts and numbers
 @pytest.mark.parametrize(
     "argv",

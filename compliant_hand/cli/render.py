@@ -5,9 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from compliant_hand.cli.common import out_dir, positive_int
+from compliant_hand.cli.common import out_dir, out_file, positive_int
 
 CONTROLLERS = ("adaptive", "fixed", "position")
+
+
+def png_file(value: str) -> str:
+    """The contact sheet's file: an output file named ``*.png``."""
+    value = out_file(value)
+    if Path(value).suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(f"{value}: the contact sheet is a PNG; name a .png file")
+    return value
 
 
 def _size(value: str) -> tuple[int, int]:
@@ -68,7 +76,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("task", help="a registered task or a scenario YAML file")
     p.add_argument("--controller", default="adaptive", choices=CONTROLLERS, help="controller of the episode")
     p.add_argument("--seed", type=int, default=0, help="trial seed of the scripted source")
-    p.add_argument("--out", default=None, help="PNG file (default out/sheets/TASK_CONTROLLER_seedS.png)")
+    p.add_argument(
+        "--out", type=png_file, default=None, help="PNG file (default out/sheets/TASK_CONTROLLER_seedS.png)"
+    )
     p.add_argument(
         "--times",
         type=_times,
