@@ -54,7 +54,6 @@ _ND, _F64, _frombuffer, _isfinite = np.ndarray, np.dtype(np.float64), np.frombuf
 # FloatingPointError under np.errstate(all="raise")); tests/test_model_terms_speed.py checks.
 _vdot = np.vdot
 _crba, _gravity, _rnea = pin.crba, pin.computeGeneralizedGravity, pin.rnea
-_UNBOUND = object()  # HandModel._all_finite before the first update
 
 __all__ = ["STANDARD_GRAVITY", "HandModel", "check_vector"]
 
@@ -145,19 +144,20 @@ class HandModel(JointData):
         self._zero_v = np.zeros(nv)
         self._zero_v.setflags(write=False)
         self._ref_data: pin.Data | None = None  # inertial_torque's own Data (made on first use)
-        self._all_finite = _UNBOUND  # update's compiled finiteness test, bound at the first update
+        self._all_finite = self._first_finite_test  # update's finiteness test: bound at the first update
         self._bind_data()
 
-    def _bind_kernels(self):
-        """The compiled finiteness test of :meth:`update` (None without numba: ``np.vdot``).
+    def _first_finite_test(self, q: np.ndarray, v: np.ndarray) -> bool:
+        """The first update's finiteness test: binds the compiled one, then runs it.
 
         Bound at the first update, not at construction: a model built only to be read
-        (kinematics, limits, descriptions) does not import numba.
+        (kinematics, limits, descriptions) does not import numba. Afterwards
+        ``_all_finite`` is the compiled test, or None without numba (``np.vdot``).
         """
         kern = load_kernels("compliant_hand.hand_model.kernels")
         ro = _frombuffer(self._zero_v.tobytes())  # update's copies: read-only float64 vectors
-        self._all_finite = None if kern is None else compiled_entry(kern.all_finite, ro, ro)
-        return self._all_finite
+        finite = self._all_finite = None if kern is None else compiled_entry(kern.all_finite, ro, ro)
+        return finite(q, v) if finite is not None else _isfinite(_vdot(q, v))
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
@@ -166,7 +166,7 @@ class HandModel(JointData):
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._all_finite = _UNBOUND
+        self._all_finite = self._first_finite_test
 
     def _bind_data(self) -> None:
         """Cache views of data.M, data.g, data.C (each ``data.M`` builds a new array).
@@ -389,8 +389,6 @@ class HandModel(JointData):
             # q·v of finite entries passes its full checks.
             q, v = _frombuffer(q.tobytes()), _frombuffer(v.tobytes())
             finite = self._all_finite
-            if finite is _UNBOUND:
-                finite = self._bind_kernels()
             if not (finite(q, v) if finite is not None else _isfinite(_vdot(q, v))):
                 q, v = check_state(q, v, self._nv)
         elif v is None:
